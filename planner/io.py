@@ -1,0 +1,204 @@
+"""JSON trajectory files: save a Result, load it back exactly.
+
+Schema (version 1), units radians / seconds / newton metres ([m], [N] for prismatic
+joints); every per-joint list is in ``joints`` order:
+
+    format        "fourier-planner trajectory"
+    version       1
+    robot         robot spec: "two-link", an example-robot-data name or a URDF path
+    joints        planned joint names (n)
+    t0, tf        initial and final time [s]
+    cost          performance index at the solution (effort: [N^2 m^2 s])
+    initial_cost  the cubic initial guess's cost
+    success, status, message, method, iterations, evaluations, solve_time_s
+    cost_terms    {name: value}; margins: {constraint: worst margin on the dense grid}
+    parameters    closed form: terms K, q0 qd0 qdd0 qf qdf qddf (n each), a b (n x K)
+    t             N sample times [s]
+    q qd qdd tau  N rows of n values: [rad], [rad/s], [rad/s^2], [N m]
+    extra         free-form additions (e.g. simulated motion), may be absent
+
+Loading rebuilds the closed-form trajectory from ``parameters``, so it is reproduced
+exactly at any time, not only at the samples. Non-finite numbers are written as null.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from planner.basis import Trajectory
+from planner.exceptions import InvalidInputError
+from planner.result import Result
+
+FORMAT = "fourier-planner trajectory"
+VERSION = 1
+
+
+def _clean(value: Any) -> Any:
+    """JSON-safe copy: arrays to lists, non-finite floats to None."""
+    if isinstance(value, np.ndarray):
+        return _clean(value.tolist())
+    if isinstance(value, dict):
+        return {str(k): _clean(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_clean(v) for v in value]
+    if isinstance(value, (np.floating, float)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, (np.integer,)):
+        return int(value)
+    if isinstance(value, np.bool_):
+        return bool(value)
+    return value
+
+
+def result_to_dict(result: Result) -> dict:
+    """The JSON document of a Result (see the module docstring for the schema)."""
+    tr = result.trajectory
+    return _clean(
+        {
+            "format": FORMAT,
+            "version": VERSION,
+            "robot": result.robot,
+            "joints": list(result.joints),
+            "t0": tr.t0,
+            "tf": tr.tf,
+            "cost": result.cost,
+            "initial_cost": result.initial_cost,
+            "success": result.success,
+            "status": result.status,
+            "message": result.message,
+            "method": result.method,
+            "iterations": result.nit,
+            "evaluations": result.nfev,
+            "solve_time_s": result.solve_time_s,
+            "cost_terms": result.cost_terms,
+            "margins": result.margins,
+            "parameters": {
+                "terms": tr.terms,
+                "q0": tr.q0,
+                "qd0": tr.qd0,
+                "qdd0": tr.qdd0,
+                "qf": tr.qf,
+                "qdf": tr.qdf,
+                "qddf": tr.qddf,
+                "a": np.asarray(tr.a).reshape(tr.n, tr.terms),
+                "b": np.asarray(tr.b).reshape(tr.n, tr.terms),
+            },
+            "t": result.t,
+            "q": result.q,
+            "qd": result.qd,
+            "qdd": result.qdd,
+            "tau": result.tau,
+            "x": result.x,
+            "extra": result.extra,
+        }
+    )
+
+
+def write_json_atomic(document: dict, path: str | Path) -> None:
+    """Write JSON to ``path`` through a temporary file and a rename: never half-written."""
+    path = Path(path)
+    directory = path.parent if str(path.parent) else Path(".")
+    if not directory.is_dir():
+        raise InvalidInputError(f"cannot write '{path}': directory '{directory}' does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
+    try:
+        with os.fdopen(fd, "w") as fh:
+            json.dump(document, fh, indent=1, allow_nan=False)
+            fh.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def save_result(result: Result, path: str | Path) -> None:
+    """Save a Result as a JSON trajectory file, atomically."""
+    write_json_atomic(result_to_dict(result), path)
+
+
+def _array(doc: dict, key: str, shape: tuple[int, ...] | None = None) -> np.ndarray:
+    try:
+        arr = np.array(doc[key], dtype=float)  # null (non-finite) reads back as nan
+    except KeyError:
+        raise InvalidInputError(f"trajectory file lacks '{key}'") from None
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"trajectory file field '{key}' is not numeric") from None
+    if shape is not None and arr.shape != shape:
+        raise InvalidInputError(f"trajectory file field '{key}' has shape {arr.shape}, expected {shape}")
+    return arr
+
+
+def trajectory_from_dict(doc: dict) -> Trajectory:
+    """The closed-form Trajectory of a trajectory document."""
+    try:
+        par = doc["parameters"]
+        n, K = len(doc["joints"]), int(par["terms"])
+        t0, tf = float(doc["t0"]), float(doc["tf"])
+    except (KeyError, TypeError, ValueError):
+        raise InvalidInputError("trajectory file lacks joints, t0, tf or parameters.terms") from None
+    vecs = {k: _array(par, k, (n,)) for k in ("q0", "qd0", "qdd0", "qf", "qdf", "qddf")}
+    a = _array(par, "a").reshape(n, K)
+    b = _array(par, "b").reshape(n, K)
+    return Trajectory(
+        t0, tf, vecs["q0"], vecs["qd0"], vecs["qdd0"], vecs["qf"], vecs["qdf"], vecs["qddf"], a, b
+    )
+
+
+def load_document(path: str | Path) -> dict:
+    """Read and check the JSON of a trajectory file."""
+    path = Path(path)
+    if not path.is_file():
+        raise InvalidInputError(f"trajectory file '{path}' does not exist")
+    try:
+        doc = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InvalidInputError(f"trajectory file '{path}' is not valid JSON: {exc}") from None
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise InvalidInputError(f"'{path}' is not a fourier-planner trajectory file")
+    if doc.get("version") != VERSION:
+        raise InvalidInputError(f"'{path}' has version {doc.get('version')!r}; this library reads {VERSION}")
+    return doc
+
+
+def load_result(path: str | Path) -> Result:
+    """Load a JSON trajectory file back into a Result with its exact closed form."""
+    doc = load_document(path)
+    traj = trajectory_from_dict(doc)
+    n = traj.n
+
+    def rows(key: str) -> np.ndarray:
+        arr = _array(doc, key)
+        return arr.reshape(-1, n)
+
+    margins = {k: (np.inf if v is None else float(v)) for k, v in doc.get("margins", {}).items()}
+    return Result(
+        robot=doc["robot"],
+        joints=tuple(doc["joints"]),
+        trajectory=traj,
+        cost=float(doc["cost"]),
+        initial_cost=float(doc["initial_cost"]),
+        success=bool(doc["success"]),
+        status=str(doc["status"]),
+        message=str(doc.get("message", "")),
+        method=str(doc.get("method", "")),
+        nit=int(doc.get("iterations", 0)),
+        nfev=int(doc.get("evaluations", 0)),
+        solve_time_s=float(doc.get("solve_time_s", 0.0)),
+        x=np.asarray(doc.get("x", []), dtype=float),
+        t=_array(doc, "t"),
+        q=rows("q"),
+        qd=rows("qd"),
+        qdd=rows("qdd"),
+        tau=rows("tau"),
+        cost_terms={k: float(v) for k, v in doc.get("cost_terms", {}).items()},
+        margins=margins,
+        extra=dict(doc.get("extra", {})),
+    )

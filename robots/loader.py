@@ -1,0 +1,110 @@
+"""``load(spec)``: a robot from a URDF path, the built-in two-link arm, or example-robot-data."""
+
+from __future__ import annotations
+
+import os
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from planner.exceptions import RobotLoadError
+from robots.model import Robot, reduce
+from robots.two_link import TWO_LINK_NAME, two_link_urdf
+
+
+def example_robot_names() -> list[str]:
+    """Names example-robot-data can load (ur5, panda, kinova, z1, talos_arm, ...)."""
+    import example_robot_data
+
+    return sorted(example_robot_data.robots_loader.ROBOTS)
+
+
+def _describe_allowed() -> str:
+    return (
+        f"a URDF file path, '{TWO_LINK_NAME}', "
+        "or an example-robot-data name such as ur5, panda, kinova, z1, talos_arm"
+    )
+
+
+def load(
+    spec: str | os.PathLike,
+    joints: list[str] | None = None,
+    package_dirs: list[str] | None = None,
+    reference: np.ndarray | None = None,
+) -> Robot:
+    """Load a robot and keep only the planned joints free.
+
+    Args:
+        spec: a URDF file path, ``"two-link"`` (the paper's Figure 1 arm), or an
+            example-robot-data name (``"ur5"``, ``"panda"``, ``"kinova"``, ...).
+        joints: joint names to plan, in model order; default: every 1-dof joint
+            except gripper and finger joints. The others are locked.
+        package_dirs: where ``package://`` mesh URIs of a URDF file are resolved.
+        reference: full-model configuration at which locked joints are held;
+            default: the robot's reference posture (example-robot-data) or neutral.
+    """
+    text = os.fspath(spec)
+    if text == TWO_LINK_NAME:
+        xml = two_link_urdf()
+        model = pin.buildModelFromXML(xml)
+        visual = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.VISUAL)
+        collision = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.COLLISION)
+        ref = pin.neutral(model) if reference is None else reference
+        return reduce(text, model, visual, collision, joints, _checked(model, ref), text)
+    path = Path(text)
+    if path.suffix.lower() == ".urdf" or os.sep in text or path.exists():
+        return _load_urdf(path, joints, package_dirs, reference)
+    if text in example_robot_names():
+        import example_robot_data
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            wrapper = example_robot_data.load(text)
+        ref = getattr(wrapper, "q0", None)
+        ref = pin.neutral(wrapper.model) if ref is None else ref
+        ref = ref if reference is None else reference
+        return reduce(
+            text,
+            wrapper.model,
+            wrapper.visual_model,
+            wrapper.collision_model,
+            joints,
+            _checked(wrapper.model, ref),
+            text,
+        )
+    raise RobotLoadError(f"unknown robot '{text}': give {_describe_allowed()}")
+
+
+def _checked(model: pin.Model, reference: np.ndarray) -> np.ndarray:
+    reference = np.asarray(reference, dtype=float)
+    if reference.shape != (model.nq,):
+        raise RobotLoadError(
+            f"reference configuration has {reference.size} values; the model needs nq = {model.nq}"
+        )
+    return reference
+
+
+def _load_urdf(
+    path: Path,
+    joints: list[str] | None,
+    package_dirs: list[str] | None,
+    reference: np.ndarray | None,
+) -> Robot:
+    if not path.is_file():
+        raise RobotLoadError(f"URDF file '{path}' does not exist; give {_describe_allowed()}")
+    try:
+        model = pin.buildModelFromUrdf(str(path))
+    except Exception as exc:  # pinocchio raises plain RuntimeError/ValueError
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise RobotLoadError(f"cannot read URDF '{path}': {first}") from exc
+    dirs = [str(p) for p in (package_dirs or [])] + [str(path.parent), str(path.parent.parent)]
+    geoms = []
+    for kind in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION):
+        try:
+            geoms.append(pin.buildGeomFromUrdf(model, str(path), kind, package_dirs=dirs))
+        except Exception:  # meshes that cannot be found: plan without geometry
+            geoms.append(None)
+    ref = pin.neutral(model) if reference is None else reference
+    return reduce(path.stem, model, geoms[0], geoms[1], joints, _checked(model, ref), str(path))

@@ -1,0 +1,192 @@
+"""A robot ready for planning: a reduced Pinocchio model of the planned joints."""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from planner.exceptions import InvalidInputError
+
+# Joints left out by default: grippers and fingers are not part of an arm motion.
+EXCLUDED_BY_DEFAULT = re.compile(r"finger|gripper", re.IGNORECASE)
+# A URDF bound this large (or non-finite) is no bound at all.
+NO_LIMIT = 1e10
+
+
+def _limit_or_inf(value: float) -> float:
+    """A URDF limit of 0, missing or huge means no limit: return +inf for it."""
+    return np.inf if (not np.isfinite(value) or value <= 0 or value >= NO_LIMIT) else value
+
+
+@dataclass(frozen=True)
+class Robot:
+    """Planned joints of a robot, as a reduced Pinocchio model plus its limits.
+
+    Joint coordinates are angles [rad] (or displacements [m] for prismatic joints),
+    one per planned joint; :meth:`configuration` maps them to Pinocchio
+    configurations, which differ for continuous joints (nq = 2: cos, sin).
+    Limits are +-inf where the URDF gives none (0 or missing).
+    """
+
+    name: str
+    model: pin.Model
+    full_model: pin.Model
+    joints: tuple[str, ...]
+    locked_configuration: np.ndarray
+    visual_model: pin.GeometryModel | None = None
+    collision_model: pin.GeometryModel | None = None
+    source: str | None = None
+    lower: np.ndarray = field(init=False)
+    upper: np.ndarray = field(init=False)
+    velocity_limit: np.ndarray = field(init=False)
+    effort_limit: np.ndarray = field(init=False)
+    _idx_q: np.ndarray = field(init=False, repr=False)
+    _continuous: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        model = self.model
+        idx_q, continuous, lower, upper, vel, eff = [], [], [], [], [], []
+        for jid in range(1, model.njoints):
+            joint = model.joints[jid]
+            idx_q.append(joint.idx_q)
+            idx_v = joint.idx_v
+            is_continuous = joint.nq == 2
+            continuous.append(is_continuous)
+            if is_continuous:
+                lo, hi = -np.inf, np.inf
+            else:
+                lo = float(model.lowerPositionLimit[joint.idx_q])
+                hi = float(model.upperPositionLimit[joint.idx_q])
+                if (lo == 0 and hi == 0) or not (np.isfinite(lo) and np.isfinite(hi)):
+                    lo, hi = -np.inf, np.inf
+                lo = -np.inf if lo <= -NO_LIMIT else lo
+                hi = np.inf if hi >= NO_LIMIT else hi
+            lower.append(lo)
+            upper.append(hi)
+            vel.append(_limit_or_inf(float(model.velocityLimit[idx_v])))
+            eff.append(_limit_or_inf(float(model.effortLimit[idx_v])))
+        set_ = object.__setattr__
+        set_(self, "_idx_q", np.array(idx_q, dtype=int))
+        set_(self, "_continuous", np.array(continuous, dtype=bool))
+        set_(self, "lower", np.array(lower))
+        set_(self, "upper", np.array(upper))
+        set_(self, "velocity_limit", np.array(vel))
+        set_(self, "effort_limit", np.array(eff))
+
+    @property
+    def n(self) -> int:
+        """Number of planned joints."""
+        return self.model.nv
+
+    def configuration(self, q: np.ndarray) -> np.ndarray:
+        """Pinocchio configurations (N, nq) of the reduced model from joint angles (N, n)."""
+        q = np.atleast_2d(q)
+        out = np.empty((q.shape[0], self.model.nq))
+        plain = ~self._continuous
+        out[:, self._idx_q[plain]] = q[:, plain]
+        out[:, self._idx_q[self._continuous]] = np.cos(q[:, self._continuous])
+        out[:, self._idx_q[self._continuous] + 1] = np.sin(q[:, self._continuous])
+        return out
+
+    def angles(self, configuration: np.ndarray) -> np.ndarray:
+        """Joint angles (N, n) from reduced-model configurations (N, nq)."""
+        c = np.atleast_2d(configuration)
+        out = c[:, self._idx_q].copy()
+        cont = self._continuous
+        out[:, cont] = np.arctan2(c[:, self._idx_q[cont] + 1], c[:, self._idx_q[cont]])
+        return out
+
+    def full_configuration(self, q: np.ndarray) -> np.ndarray:
+        """Configurations (N, nq_full) of the full model: planned joints set, others locked."""
+        q = np.atleast_2d(q)
+        reduced = self.configuration(q)
+        out = np.tile(self.locked_configuration, (q.shape[0], 1))
+        for jid in range(1, self.model.njoints):
+            name = self.model.names[jid]
+            src = self.model.joints[jid]
+            dst = self.full_model.joints[self.full_model.getJointId(name)]
+            out[:, dst.idx_q : dst.idx_q + dst.nq] = reduced[:, src.idx_q : src.idx_q + src.nq]
+        return out
+
+    def check_within_limits(self, q: np.ndarray, what: str) -> None:
+        """Raise InvalidInputError if joint values q (n,) leave the position limits."""
+        q = np.asarray(q, dtype=float)
+        for i, name in enumerate(self.joints):
+            if not (self.lower[i] - 1e-12 <= q[i] <= self.upper[i] + 1e-12):
+                raise InvalidInputError(
+                    f"{what}[{i}] = {q[i]:.6g} for joint '{name}' is outside its limits "
+                    f"[{self.lower[i]:.6g}, {self.upper[i]:.6g}]"
+                )
+
+
+def plannable_joints(model: pin.Model) -> list[str]:
+    """Names of the joints planned by default: 1-dof joints except grippers/fingers."""
+    names = []
+    for jid in range(1, model.njoints):
+        joint = model.joints[jid]
+        name = model.names[jid]
+        if joint.nv == 1 and joint.nq in (1, 2) and not EXCLUDED_BY_DEFAULT.search(name):
+            names.append(name)
+    return names
+
+
+def reduce(
+    name: str,
+    model: pin.Model,
+    visual_model: pin.GeometryModel | None,
+    collision_model: pin.GeometryModel | None,
+    joints: list[str] | None,
+    reference: np.ndarray,
+    source: str | None,
+) -> Robot:
+    """Lock every joint but ``joints`` (default: :func:`plannable_joints`) at ``reference``."""
+    available = [model.names[j] for j in range(1, model.njoints)]
+    if joints is None:
+        joints = plannable_joints(model)
+    else:
+        joints = list(joints)
+        for j in joints:
+            if j not in available:
+                raise InvalidInputError(
+                    f"unknown joint '{j}' for robot '{name}'; its joints are: " + ", ".join(available)
+                )
+            joint = model.joints[model.getJointId(j)]
+            if joint.nv != 1 or joint.nq not in (1, 2):
+                raise InvalidInputError(
+                    f"joint '{j}' of robot '{name}' has {joint.nv} velocity dofs; "
+                    "only 1-dof joints (revolute, prismatic, continuous) can be planned"
+                )
+        if len(set(joints)) != len(joints):
+            raise InvalidInputError(f"joints listed twice in {joints}")
+    if not joints:
+        raise InvalidInputError(f"robot '{name}' has no joint to plan")
+    lock = [model.getJointId(n) for n in available if n not in joints]
+    geoms = [g for g in (visual_model, collision_model) if g is not None]
+    if lock:
+        if geoms:
+            reduced, reduced_geoms = pin.buildReducedModel(model, geoms, lock, reference)
+        else:
+            reduced, reduced_geoms = pin.buildReducedModel(model, lock, reference), []
+    else:
+        reduced, reduced_geoms = model.copy(), [g.copy() for g in geoms]
+    it = iter(reduced_geoms)
+    visual = next(it) if visual_model is not None else None
+    collision = next(it) if collision_model is not None else None
+    order = [reduced.names[j] for j in range(1, reduced.njoints)]
+    if order != joints:
+        raise InvalidInputError(
+            f"list the joints in the model's order: {', '.join(order)} (got {', '.join(joints)})"
+        )
+    return Robot(
+        name=name,
+        model=reduced,
+        full_model=model,
+        joints=tuple(joints),
+        locked_configuration=np.asarray(reference, dtype=float).copy(),
+        visual_model=visual,
+        collision_model=collision,
+        source=source,
+    )
