@@ -99,6 +99,8 @@ def problem_from_args(args: argparse.Namespace):
         state_box=getattr(args, "state_box", False),
         position_limits=not getattr(args, "no_position_limits", False),
         weights=parse_values(getattr(args, "weights", None), "--weights"),
+        accel_weight=getattr(args, "accel_weight", 0.0),
+        time_weight=getattr(args, "time_weight", 0.0),
     )
 
 
@@ -166,6 +168,8 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--state-box", action="store_true", help="keep each joint between its q0 and qf")
     plan.add_argument("--no-position-limits", action="store_true", help="ignore URDF position limits")
     plan.add_argument("--weights", nargs="+", metavar="W", help="per-joint effort weights")
+    plan.add_argument("--accel-weight", type=float, default=0.0, help="weight of int |qdd|^2 dt (default 0)")
+    plan.add_argument("--time-weight", type=float, default=0.0, help="cost per second of motion (default 0)")
     plan.add_argument("--method", default="slsqp", choices=METHODS, help="solver (default slsqp)")
     plan.add_argument("--maxiter", type=int, help="solver iteration limit")
     plan.add_argument("--out", help="write the JSON trajectory file here")

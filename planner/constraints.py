@@ -5,8 +5,9 @@ positive means satisfied, negative is the violation. The same code computes marg
 on the solver's samples and on the dense check grid, so the check reads the closed
 form between samples, not the solver's view of it.
 
-Each bound is a column (joint, side); the solver may screen out columns far from
-active (``active`` masks) to keep the NLP small; the dense check always reads all.
+Each bound is a column (joint, side) and each sample a row; the solver may screen out
+entries far from active (``active`` masks) to keep the NLP small; the dense check
+always reads them all.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import numpy as np
 from planner.nlp import Samples
 from planner.problem import Problem
 
-SCREEN_FRACTION = 0.25  # a column joins the NLP once its margin is below this share of its span
+SCREEN_FRACTION = 0.1  # a row joins the NLP once its margin is below this share of the span
 
 
 @dataclass(frozen=True)
@@ -61,27 +62,30 @@ class SampleBounds:
         return np.hstack([v[:, lo] - self.lower[lo], self.upper[hi] - v[:, hi]])
 
     def margins(self, smp: Samples, active: np.ndarray | None = None) -> np.ndarray:
-        """Solver rows: margins at the used samples of the active columns, flattened."""
+        """Solver rows: margins at the used samples, of the ``active`` (row, column) entries."""
         m = self.margin_matrix(smp, solver=True)
-        return (m if active is None else m[:, active]).ravel()
+        return m.ravel() if active is None else m[active]
 
     def jacobian(self, smp: Samples, active: np.ndarray | None = None) -> np.ndarray:
         """d margins / dx, (rows, nx), in the order of :meth:`margins`."""
         jac = smp.jacobian(self.quantity)[self._rows(smp, True)]
         lo, hi = np.isfinite(self.lower), np.isfinite(self.upper)
         full = np.concatenate([jac[:, lo], -jac[:, hi]], axis=1)  # (N, columns, nx)
-        if active is not None:
-            full = full[:, active]
-        return full.reshape(-1, jac.shape[2])
+        return full.reshape(-1, jac.shape[2]) if active is None else full[active]
 
     def screen(self, smp: Samples) -> np.ndarray:
-        """Columns worth giving the solver: worst margin below a quarter of their span."""
+        """Solver rows worth keeping, (rows, columns) mask: margin below a share of the span.
+
+        SLSQP's cost grows fast with the number of inequality rows, and rows far from
+        their bound cannot become active within a round; any row the screen leaves
+        out is still checked on the dense grid and joins the next round if violated.
+        """
         lo, hi = np.isfinite(self.lower), np.isfinite(self.upper)
         span = np.where(lo & hi, self.upper - self.lower, np.nan)
         one_sided = np.maximum(np.abs(np.where(lo, self.lower, self.upper)), 1.0)
-        span = np.where(np.isnan(span), one_sided, span)
+        span = np.where(np.isnan(span) | (span <= 0), one_sided, span)
         distance = SCREEN_FRACTION * np.concatenate([span[lo], span[hi]])
-        return self.worst_columns(smp) < distance
+        return self.margin_matrix(smp, solver=True) < distance[None, :]
 
     def worst_columns(self, smp: Samples) -> np.ndarray:
         """Smallest margin of each column over every sample of ``smp``."""
@@ -93,11 +97,12 @@ class SampleBounds:
         m = self.margin_matrix(smp)
         return float(m.min()) if m.size else np.inf
 
-    def violation_points(self, smp: Samples) -> np.ndarray:
-        """Normalised times of the local worst violations beyond ``tolerance``.
+    def violation_points(self, smp: Samples, window: float = 0.0) -> np.ndarray:
+        """Normalised times around the local worst violations beyond ``tolerance``.
 
-        Used on the dense grid to add constraint points where the solver's samples
-        missed a violation (an exchange method for the semi-infinite constraint).
+        Used on the dense grid: every grid point within ``window`` of a local worst
+        violation becomes a constraint point (an exchange method for the
+        semi-infinite constraint), so the next solve certifies that stretch.
         """
         m = self.margin_matrix(smp)
         if m.size == 0:
@@ -105,7 +110,11 @@ class SampleBounds:
         pad = np.full((1, m.shape[1]), np.inf)
         padded = np.vstack([pad, m, pad])
         local_min = (m <= padded[:-2]) & (m <= padded[2:]) & (m < -self.tolerance)
-        return np.unique(smp.s[np.nonzero(local_min)[0]])
+        worst = np.unique(smp.s[np.nonzero(local_min)[0]])
+        if worst.size == 0:
+            return worst
+        near = np.abs(smp.s[:, None] - worst[None, :]).min(axis=1) <= window + 1e-12
+        return smp.s[near]
 
 
 def problem_constraints(problem: Problem) -> list[SampleBounds]:

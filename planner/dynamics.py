@@ -45,15 +45,16 @@ def inverse_dynamics_derivatives(
     dq = np.empty((N, n, n))
     dv = np.empty((N, n, n))
     mass = np.empty((N, n, n))
+    # Views on data's own buffers: each call overwrites them in place, so reading
+    # them is a plain copy (fetching data.tau anew per sample costs more than RNEA).
+    tau_view = data.tau
+    rnea_derivatives = pin.computeRNEADerivatives
     for j in range(N):
-        d_q, d_v, m = pin.computeRNEADerivatives(model, data, config[j], qd[j], qdd[j])
-        tau[j] = data.tau
-        dq[j] = d_q
-        dv[j] = d_v
-        mass[j] = m
-    # Pinocchio fills only the upper triangle of M: mirror it.
-    upper = np.triu(mass)
-    mass = upper + np.swapaxes(np.triu(mass, 1), 1, 2)
+        dq[j], dv[j], mass[j] = rnea_derivatives(model, data, config[j], qd[j], qdd[j])
+        tau[j] = tau_view
+    # Some Pinocchio versions fill only the upper triangle of M: mirror it.
+    lower = np.tril_indices(n, -1)
+    mass[:, lower[0], lower[1]] = mass[:, lower[1], lower[0]]
     return tau, dq, dv, mass
 
 

@@ -68,12 +68,12 @@ def solve(
     initial_cost = sum(t.value(nlp, initial) for t in terms)
     objective = _Objective(nlp, terms, 1.0 / initial_cost if initial_cost > 1e-12 else 1.0)
     P = preconditioner(nlp, initial, problem.weights, objective.scale)
-    dense = nlp.evaluate(guess, derivatives=False, grid="dense", dynamics=_dynamics(constraints))
-    active = [c.screen(dense) for c in constraints]
     nit = nfev = 0
     x = guess
     for _ in range(refine + 1):
         objective.nlp = nlp
+        rows = nlp.evaluate(x, derivatives=False, grid="constraints", dynamics=_dynamics(constraints))
+        active = [c.screen(rows) for c in constraints]
         if method == "nelder-mead":
             res = _nelder_mead(nlp, objective, constraints, active, x, maxiter, tol)
         else:
@@ -84,15 +84,11 @@ def solve(
         if _solver_status(method, res) != "success":
             break
         dense = nlp.evaluate(x, derivatives=False, grid="dense", dynamics=_dynamics(constraints))
-        changed = False
-        for i, c in enumerate(constraints):
-            violated = c.worst_columns(dense) < -c.tolerance
-            changed |= bool(np.any(violated & ~active[i]))
-            active[i] = active[i] | violated
-        found = [c.violation_points(dense) for c in constraints]
-        points = np.setdiff1d(np.concatenate(found), nlp.extra_s) if found else np.empty(0)
-        if points.size == 0 and not changed:
+        if all(c.worst(dense) >= -c.tolerance for c in constraints):
             break
+        window = 1.0 / (problem.samples - 1)  # one sample interval either side
+        found = [c.violation_points(dense, window) for c in constraints]
+        points = np.setdiff1d(np.concatenate(found), nlp.extra_s)
         if points.size:
             nlp = nlp.with_extra_points(points)
         P = preconditioner(nlp, nlp.evaluate(x), problem.weights, objective.scale)

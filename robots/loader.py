@@ -99,12 +99,15 @@ def _load_urdf(
     except Exception as exc:  # pinocchio raises plain RuntimeError/ValueError
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise RobotLoadError(f"cannot read URDF '{path}': {first}") from exc
-    dirs = [str(p) for p in (package_dirs or [])] + [str(path.parent), str(path.parent.parent)]
+    # package://NAME/... resolves against any folder holding NAME: try every ancestor.
+    dirs = [str(p) for p in (package_dirs or [])] + [str(p) for p in path.resolve().parents]
     geoms = []
     for kind in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION):
         try:
             geoms.append(pin.buildGeomFromUrdf(model, str(path), kind, package_dirs=dirs))
-        except Exception:  # meshes that cannot be found: plan without geometry
+        except Exception as exc:  # meshes that cannot be found: plan without that geometry
+            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
+            warnings.warn(f"{path.name}: no {kind.name.lower()} geometry ({first})", stacklevel=3)
             geoms.append(None)
     ref = pin.neutral(model) if reference is None else reference
     return reduce(path.stem, model, geoms[0], geoms[1], joints, _checked(model, ref), str(path))

@@ -45,6 +45,7 @@ class Robot:
     effort_limit: np.ndarray = field(init=False)
     _idx_q: np.ndarray = field(init=False, repr=False)
     _continuous: np.ndarray = field(init=False, repr=False)
+    _reordered: bool = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         model = self.model
@@ -71,6 +72,7 @@ class Robot:
         set_ = object.__setattr__
         set_(self, "_idx_q", np.array(idx_q, dtype=int))
         set_(self, "_continuous", np.array(continuous, dtype=bool))
+        set_(self, "_reordered", bool(np.any(np.diff(idx_q) < 0)))
         set_(self, "lower", np.array(lower))
         set_(self, "upper", np.array(upper))
         set_(self, "velocity_limit", np.array(vel))
@@ -84,11 +86,14 @@ class Robot:
     def configuration(self, q: np.ndarray) -> np.ndarray:
         """Pinocchio configurations (N, nq) of the reduced model from joint angles (N, n)."""
         q = np.atleast_2d(q)
+        if not self._continuous.any():
+            return q[:, np.argsort(self._idx_q)] if self._reordered else q.copy()
         out = np.empty((q.shape[0], self.model.nq))
-        plain = ~self._continuous
+        plain, cont = ~self._continuous, self._continuous
         out[:, self._idx_q[plain]] = q[:, plain]
-        out[:, self._idx_q[self._continuous]] = np.cos(q[:, self._continuous])
-        out[:, self._idx_q[self._continuous] + 1] = np.sin(q[:, self._continuous])
+        angles = q[:, cont]
+        out[:, self._idx_q[cont]] = np.cos(angles)
+        out[:, self._idx_q[cont] + 1] = np.sin(angles)
         return out
 
     def angles(self, configuration: np.ndarray) -> np.ndarray:

@@ -1,0 +1,26 @@
+"""Examples run as tests: they must keep working as the README says."""
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_paper_example1_prints_the_table():
+    proc = subprocess.run(
+        [sys.executable, "examples/paper_example1.py"], cwd=ROOT, capture_output=True, text=True, timeout=300
+    )
+    assert proc.returncode == 0, proc.stderr
+    rows = {}
+    for line in proc.stdout.splitlines():
+        match = re.match(r"^(.+?\))\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+([\d.]+)\s+(.+)$", line)
+        if match:
+            rows[match[1]] = (float(match[2]), float(match[3]), match[7])
+    assert len(rows) == 4, proc.stdout
+    paper, ours, _ = rows["cubic polynomial (tf = 1 s)"]
+    assert paper == 387.5 and abs(ours - 387.5) <= 0.1
+    for title in ("state constrained", "unconstrained", "free final time"):
+        paper, ours, status = next(v for k, v in rows.items() if k.startswith(title))
+        assert status == "success" and ours <= paper
