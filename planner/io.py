@@ -101,6 +101,13 @@ def result_to_dict(result: Result) -> dict:
     )
 
 
+def _default_mode() -> int:
+    """File mode a plain open() would give: 0o666 less the process umask."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def write_json_atomic(document: dict, path: str | Path) -> None:
     """Write JSON to ``path`` through a temporary file and a rename: never half-written."""
     path = Path(path)
@@ -112,6 +119,7 @@ def write_json_atomic(document: dict, path: str | Path) -> None:
         with os.fdopen(fd, "w") as fh:
             json.dump(document, fh, indent=1, allow_nan=False)
             fh.write("\n")
+        os.chmod(tmp, _default_mode())  # mkstemp makes it private; give it a normal file's mode
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

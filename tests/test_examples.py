@@ -24,3 +24,16 @@ def test_paper_example1_prints_the_table():
     for title in ("state constrained", "unconstrained", "free final time"):
         paper, ours, status = next(v for k, v in rows.items() if k.startswith(title))
         assert status == "success" and ours <= paper
+
+
+def test_readme_python_snippet_runs_as_written(tmp_path):
+    text = (ROOT / "README.md").read_text()
+    snippet = text.split("```python\n", 1)[1].split("```", 1)[0]
+    proc = subprocess.run(
+        [sys.executable, "-c", snippet], cwd=tmp_path, capture_output=True, text=True, timeout=300,
+        env={"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin"},
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    status, cost, initial = proc.stdout.split()
+    assert status == "success" and float(cost) < 122.9 and abs(float(initial) - 387.5) < 0.1
+    assert (tmp_path / "plan.json").stat().st_mode & 0o044  # readable like any file the user writes
