@@ -26,7 +26,10 @@ from __future__ import annotations
 import json
 import math
 import os
+import secrets
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -202,3 +205,36 @@ def load_result(path: str | Path) -> Result:
         margins=margins,
         extra=dict(doc.get("extra", {})),
     )
+
+
+@contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """A fresh temporary file next to ``path``, renamed onto ``path`` if the block succeeds.
+
+    For writers that want a file name (matplotlib's savefig, text writers): the target
+    is never half-written, and on error the temporary file is removed. The file is
+    created with the usual umask permissions, like ``open(path, "w")`` would.
+    """
+    path = Path(path)
+    directory = path.parent if str(path.parent) else Path(".")
+    if not directory.is_dir():
+        raise InvalidInputError(f"cannot write '{path}': directory '{directory}' does not exist")
+    if path.is_dir():
+        raise InvalidInputError(f"cannot write '{path}': it is a directory")
+    tmp = directory / f".{path.name}.{secrets.token_hex(6)}.tmp"
+    try:
+        os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+    except OSError as exc:
+        raise InvalidInputError(f"cannot write '{path}': {exc.strerror}") from None
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def write_text_atomic(text: str, path: str | Path) -> None:
+    """Write UTF-8 text to ``path`` through a temporary file and a rename."""
+    with atomic_path(path) as tmp:
+        tmp.write_text(text, encoding="utf-8")
