@@ -4,11 +4,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from planner.basis import Trajectory
 from planner.exceptions import SolveError
+
+if TYPE_CHECKING:  # robots imports planner.exceptions: avoid the cycle at run time
+    from robots import Robot
 
 # Status values: "success" is the only one with success=True.
 STATUSES = {
@@ -72,6 +76,18 @@ class Result:
         from planner.io import save_result
 
         save_result(self, path)
+
+    def to_html(self, path: str | Path, robot: Robot | str | None = None, fps: int = 30) -> Path:
+        """Write a self-contained HTML animation of the motion (see planner.replay)."""
+        from planner.replay import write_html
+
+        return write_html(self, path, robot=robot, fps=fps)
+
+    def replay(self, robot: Robot | str | None = None, speed: float = 1.0, loops: int | None = None) -> int:
+        """Play the motion in a browser via a local meshcat server until Ctrl-C (planner.replay)."""
+        from planner.replay import replay
+
+        return replay(self, robot=robot, speed=speed, loops=loops)
 
     def summary(self) -> str:
         """A few human-readable lines."""
