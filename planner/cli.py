@@ -130,6 +130,12 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from planner.solve import solve
 
     problem = problem_from_args(args)
+    if args.html or args.replay:  # bad viewing options fail before the solve, not after
+        from planner.replay import check_html_path, check_replay_options
+
+        check_replay_options(args.speed, None)
+        if args.html:
+            check_html_path(args.html)
     result = solve(problem, method=args.method, maxiter=args.maxiter)
     accepted = result.success or args.accept_unconverged
     if args.out and accepted:
@@ -142,7 +148,56 @@ def cmd_plan(args: argparse.Namespace) -> int:
             print(f"wrote {args.out}" if accepted else f"not written: {args.out} (plan {result.status})")
     if not result.success:
         print(f"fourier-plan: plan {result.status}: {result.message}", file=sys.stderr)
+    if args.html or args.replay:
+        _show_plan(result, args, accepted)
     return EXIT_OK if accepted else EXIT_FAILED
+
+
+def _show_plan(result, args: argparse.Namespace, accepted: bool) -> None:
+    """plan --html / --replay: look at the plan just made (only if it was accepted, like --out)."""
+    out = sys.stderr if args.json else sys.stdout
+    if not accepted:
+        print(f"not shown: plan {result.status} (use --accept-unconverged to look at it)", file=out)
+        return
+    if args.html:
+        result.to_html(args.html)
+        print(f"wrote {args.html}", file=out)
+    if args.replay:
+        from planner.replay import replay
+
+        replay(result, speed=args.speed, stream=out)
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    """Replay a trajectory file in the browser, or write it as one HTML file."""
+    from planner.io import load_result
+    from planner.replay import replay, write_html
+
+    result = load_result(args.trajectory)
+    if args.html:
+        write_html(result, args.html, robot=args.robot, fps=args.fps)
+        print(f"wrote {args.html}")
+        return EXIT_OK
+    replay(result, robot=args.robot, speed=args.speed, loops=args.loops, fps=args.fps)
+    return EXIT_OK
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    """Draw trajectory files into one figure file."""
+    from planner.plot import plot_files
+
+    path = plot_files(
+        args.trajectories,
+        args.out,
+        kind=args.kind,
+        labels=args.labels,
+        interval=args.interval,
+        units=args.units,
+        title=args.title,
+        dpi=args.dpi,
+    )
+    print(f"wrote {path}")
+    return EXIT_OK
 
 
 def cmd_robots(args: argparse.Namespace) -> int:
@@ -153,6 +208,63 @@ def cmd_robots(args: argparse.Namespace) -> int:
     for name in robots.example_robot_names():
         print(name)
     return EXIT_OK
+
+
+def add_replay_parser(sub) -> None:
+    """The ``replay`` subcommand."""
+    p = sub.add_parser(
+        "replay",
+        help="replay a trajectory file in the browser (meshcat) or write it as one HTML file",
+        description="Serve the robot on a local meshcat server, print its URL and play the motion "
+        "in real time, looping until Ctrl-C; or, with --html, write one self-contained HTML file "
+        "(no network needed) with the animation and meshcat's play/pause/time controls. Obstacles, "
+        "the end-effector path and a simulated motion in the file's 'extra' are drawn too.",
+    )
+    p.add_argument("trajectory", help="JSON trajectory file (fourier-plan plan --out)")
+    p.add_argument("--robot", help="robot spec overriding the one the file names (same joints)")
+    p.add_argument("--speed", type=float, default=1.0, help="playback rate (default 1: real time)")
+    p.add_argument("--html", metavar="OUT.html", help="write a self-contained HTML animation instead")
+    p.add_argument("--fps", type=int, default=30, help="frames per second (default 30)")
+    p.add_argument("--loops", type=int, help="stop after this many passes (default: until Ctrl-C)")
+    p.set_defaults(func=cmd_replay)
+
+
+def add_plot_parser(sub) -> None:
+    """The ``plot`` subcommand."""
+    from planner.plot import DEFAULT_INTERVAL_S, DPI, FORMATS, KINDS, SPATIAL_EXPOSURES, UNITS
+
+    p = sub.add_parser(
+        "plot",
+        help="draw trajectory files as figures (.png, .pdf, .svg)",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Draw one or more trajectory files, overlaid, into one figure file.\n\nkinds:\n"
+        "  history   position, velocity, torque per joint, and the effort integrand (default)\n"
+        "  position  joint displacements, boundary values marked (paper Figs. 2, 5)\n"
+        "  velocity  joint velocities\n"
+        "  torque    joint torques [N m]\n"
+        "  effort    cost integrand sum tau^2 with each plan's integral J (paper Figs. 3, 6)\n"
+        "  strobe    multiple exposures of the arm every --interval s, one panel per file\n"
+        "            (paper Fig. 4); a spatial arm in 3D with its end-effector path\n"
+        "  all       history above strobe\n\n"
+        "A file with a simulated motion in 'extra' gets it overlaid dashed (planned vs actual).",
+    )
+    p.add_argument("trajectories", nargs="+", metavar="TRAJ.json", help="JSON trajectory files")
+    p.add_argument("--out", required=True, metavar="FIG", help=f"figure file: .{', .'.join(FORMATS)}")
+    p.add_argument("--kind", default="history", choices=KINDS, help="what to draw (default history)")
+    p.add_argument(
+        "--labels", nargs="+", metavar="LABEL", help="one legend label per file (default: file names)"
+    )
+    p.add_argument(
+        "--interval",
+        type=float,
+        metavar="S",
+        help=f"strobe exposure interval [s] (default {DEFAULT_INTERVAL_S}; "
+        f"spatial arms: {SPATIAL_EXPOSURES} instants)",
+    )
+    p.add_argument("--units", default="deg", choices=UNITS, help="joint angle unit (default deg)")
+    p.add_argument("--title", help="figure title")
+    p.add_argument("--dpi", type=int, default=DPI, help=f"PNG resolution (default {DPI})")
+    p.set_defaults(func=cmd_plot)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -173,7 +285,16 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument(
         "--accept-unconverged", action="store_true", help="exit 0 and write --out even if the plan failed"
     )
+    plan.add_argument(
+        "--html", metavar="OUT.html", help="also write the plan as a self-contained HTML animation"
+    )
+    plan.add_argument("--replay", action="store_true", help="then replay it in the browser until Ctrl-C")
+    plan.add_argument(
+        "--speed", type=float, default=1.0, help="--replay playback rate (default 1: real time)"
+    )
     plan.set_defaults(func=cmd_plan)
+    add_replay_parser(sub)
+    add_plot_parser(sub)
     rob = sub.add_parser("robots", help="list robot names")
     rob.set_defaults(func=cmd_robots)
     return parser
