@@ -355,13 +355,18 @@ def test_live_replay_serves_plays_and_stops(browser, files):
         page.wait_for_function(
             "window.viewer && viewer.scene_tree.find(['meshcat','planned']).object", timeout=30_000
         )
-        page.wait_for_timeout(500)
+        page.wait_for_timeout(300)
         first = _pixels(page.locator("canvas").screenshot())
-        page.wait_for_timeout(400)  # the robot moves in real time (at half speed)
-        second = _pixels(page.locator("canvas").screenshot())
+        moved = 0.0
+        for _ in range(8):  # the robot moves in real time; a pass at half speed is 2.4 s + 0.5 s rest
+            page.wait_for_timeout(300)
+            later = _pixels(page.locator("canvas").screenshot())
+            moved = max(moved, float((np.abs(first - later).max(axis=2) > 0.1).mean()))
+            if moved > 0.001:
+                break
         page.close()
         assert first.std() > 0.05
-        assert (np.abs(first - second).max(axis=2) > 0.1).mean() > 0.001
+        assert moved > 0.001
         proc.send_signal(signal.SIGINT)  # Ctrl-C
         assert proc.wait(timeout=20) == 0
     finally:
