@@ -27,7 +27,6 @@ import json
 import math
 import os
 import secrets
-import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -104,30 +103,10 @@ def result_to_dict(result: Result) -> dict:
     )
 
 
-def _default_mode() -> int:
-    """File mode a plain open() would give: 0o666 less the process umask."""
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return 0o666 & ~mask
-
-
 def write_json_atomic(document: dict, path: str | Path) -> None:
     """Write JSON to ``path`` through a temporary file and a rename: never half-written."""
-    path = Path(path)
-    directory = path.parent if str(path.parent) else Path(".")
-    if not directory.is_dir():
-        raise InvalidInputError(f"cannot write '{path}': directory '{directory}' does not exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=directory)
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(document, fh, indent=1, allow_nan=False)
-            fh.write("\n")
-        os.chmod(tmp, _default_mode())  # mkstemp makes it private; give it a normal file's mode
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    text = json.dumps(document, indent=1, allow_nan=False) + "\n"  # fails before any file exists
+    write_text_atomic(text, path)
 
 
 def save_result(result: Result, path: str | Path) -> None:
