@@ -145,6 +145,39 @@ def cmd_plan(args: argparse.Namespace) -> int:
     return EXIT_OK if accepted else EXIT_FAILED
 
 
+def cmd_mismatch(args: argparse.Namespace) -> int:
+    """Optimise a plan for a simplified controller (paper Example 2); exit 1 if unconverged."""
+    from planner.io import _clean
+    from planner.mismatch import MismatchCost, solve_mismatch
+    from planner.simplified import EFFECTS, parse_neglect
+
+    neglect = parse_neglect(args.neglect)
+    if not neglect:
+        raise InvalidInputError(f"--neglect needs at least one effect; allowed: {', '.join(EFFECTS)}")
+    cost = MismatchCost(args.weight, args.rate_weight, args.final_rate_weight)
+    problem = problem_from_args(args)
+    options = {
+        k: getattr(args, k)
+        for k in ("rtol", "atol", "maxiter", "tracking_tol")
+        if getattr(args, k) is not None
+    }
+    result = solve_mismatch(
+        problem, neglect, cost=cost, gradient=args.gradient, integrator=args.integrator, **options
+    )
+    accepted = result.success or args.accept_unconverged
+    if args.out and accepted:
+        result.to_result().save(args.out)
+    if args.json:
+        print(json.dumps(_clean(result.summary_dict())))
+    else:
+        print(result.summary())
+        if args.out:
+            print(f"wrote {args.out}" if accepted else f"not written: {args.out} (plan {result.status})")
+    if not result.success:
+        print(f"fourier-plan: mismatch {result.status}: {result.message}", file=sys.stderr)
+    return EXIT_OK if accepted else EXIT_FAILED
+
+
 def cmd_robots(args: argparse.Namespace) -> int:
     """List the built-in and example-robot-data robot names."""
     import robots
@@ -174,9 +207,46 @@ def build_parser() -> argparse.ArgumentParser:
         "--accept-unconverged", action="store_true", help="exit 0 and write --out even if the plan failed"
     )
     plan.set_defaults(func=cmd_plan)
+    _add_mismatch_parser(sub)
     rob = sub.add_parser("robots", help="list robot names")
     rob.set_defaults(func=cmd_robots)
     return parser
+
+
+def _add_mismatch_parser(sub) -> None:
+    """The ``mismatch`` subcommand: a plan a simplified controller can follow (paper Example 2)."""
+    from planner.mismatch import DEFAULT_FINAL_WEIGHT, GRADIENTS
+    from planner.simulate import INTEGRATORS
+
+    mis = sub.add_parser(
+        "mismatch", help="optimise a plan so a simplified-model controller tracks it (paper eq. 18)"
+    )
+    add_motion_arguments(mis)
+    mis.add_argument(
+        "--neglect", required=True, metavar="EFFECTS",
+        help="comma-separated effects the controller neglects: coriolis, centrifugal, gravity, coupling",
+    )  # fmt: skip
+    mis.add_argument(
+        "--weight", type=float, default=DEFAULT_FINAL_WEIGHT,
+        help=f"weight w of the final error |e(tf)|^2 (default {DEFAULT_FINAL_WEIGHT:g})",
+    )  # fmt: skip
+    mis.add_argument("--rate-weight", type=float, default=0.0, help="weight of int |e'|^2 dt (default 0)")
+    mis.add_argument("--final-rate-weight", type=float, default=0.0, help="weight of |e'(tf)|^2 (default 0)")
+    mis.add_argument("--gradient", default="sensitivity", choices=GRADIENTS, help="default sensitivity")
+    mis.add_argument("--integrator", default="DOP853", choices=INTEGRATORS, help="default DOP853")
+    mis.add_argument("--rtol", type=float, help="integration rtol inside the optimisation (default 1e-8)")
+    mis.add_argument("--atol", type=float, help="integration atol inside the optimisation (default 1e-10)")
+    mis.add_argument("--maxiter", type=int, help="limit on simulations of the optimiser (default 200)")
+    mis.add_argument(
+        "--tracking-tol", type=float, metavar="RAD",
+        help="stop once sqrt(J/T) is below this [rad] (default 1e-3; 0: never)",
+    )  # fmt: skip
+    mis.add_argument("--out", help="write the JSON trajectory file (planned + simulated motion) here")
+    mis.add_argument("--json", action="store_true", help="print one JSON object")
+    mis.add_argument(
+        "--accept-unconverged", action="store_true", help="exit 0 and write --out even if unconverged"
+    )
+    mis.set_defaults(func=cmd_mismatch)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
