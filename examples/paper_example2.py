@@ -34,9 +34,16 @@ def degrees(values: np.ndarray) -> str:
     return " ".join(f"{v:9.4f}" for v in np.degrees(values))
 
 
+def neglected_peak(robot: robots.Robot, trajectory, neglect: tuple[str, ...]) -> float:
+    """Largest neglected torque [N m] along a plan: what the simplified controller leaves out."""
+    t = np.linspace(trajectory.t0, trajectory.tf, 201)
+    terms = SimplifiedDynamics(robot).terms(trajectory(t, 0), trajectory(t, 1), trajectory(t, 2))
+    return float(np.max(np.abs(sum(getattr(terms, name) for name in neglect))))
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--maxiter", type=int, default=200, help="simulations per optimisation")
+    parser.add_argument("--maxiter", type=int, default=200, help="cost evaluations per optimisation")
     parser.add_argument("--samples", type=int, default=101, help="odd number of samples")
     parser.add_argument("--out-dir", type=Path, help="save the optimised plans here")
     args = parser.parse_args(argv)
@@ -60,6 +67,9 @@ def main(argv: list[str] | None = None) -> int:
         result = solve_mismatch(problem, neglect, maxiter=args.maxiter)
         print()
         print(result.summary())
+        before = neglected_peak(robot, result.initial_trajectory, neglect)
+        after = neglected_peak(robot, result.trajectory, neglect)
+        print(f"peak neglected torque along the plan: cubic {before:.3g} N m, optimised {after:.3g} N m")
         if args.out_dir is not None:
             path = args.out_dir / f"example2_no_{'_'.join(neglect)}.json"
             result.to_result().save(path)

@@ -236,7 +236,7 @@ def _add_mismatch_parser(sub) -> None:
     mis.add_argument("--integrator", default="DOP853", choices=INTEGRATORS, help="default DOP853")
     mis.add_argument("--rtol", type=float, help="integration rtol inside the optimisation (default 1e-8)")
     mis.add_argument("--atol", type=float, help="integration atol inside the optimisation (default 1e-10)")
-    mis.add_argument("--maxiter", type=int, help="limit on simulations of the optimiser (default 200)")
+    mis.add_argument("--maxiter", type=int, help="limit on cost evaluations of the optimiser (default 200)")
     mis.add_argument(
         "--tracking-tol", type=float, metavar="RAD",
         help="stop once sqrt(J/T) is below this [rad] (default 1e-3; 0: never)",

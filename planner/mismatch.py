@@ -162,7 +162,10 @@ class MismatchResult:
 
     ``open_loop``/``closed_loop`` are the tracking errors of the initial (cubic) and
     optimised plans, both re-simulated at the reporting tolerances ``rtol``/``atol``;
-    ``initial_simulation``/``simulation`` the corresponding actual motions.
+    ``initial_simulation``/``simulation`` the corresponding actual motions. ``nit``
+    counts Jacobians, ``nfev`` cost evaluations, ``nsim`` all simulations the
+    optimiser ran; ``margins`` the worst position-limit / state-box margins of the
+    optimised plan on the dense grid (the optimisation itself is unconstrained).
     """
 
     problem: Problem
@@ -183,6 +186,7 @@ class MismatchResult:
     gradient: str
     nit: int
     nfev: int
+    nsim: int
     solve_time_s: float
     margins: dict[str, float] = field(default_factory=dict)
 
@@ -209,7 +213,8 @@ class MismatchResult:
             rows.append(f"{name:<12}{err.cost:>12.4g}   {final:<28}{rms}")
         rows.append(
             f"J reduced {self.reduction:.3g}x; status {self.status} ({self.message}); "
-            f"{self.nit} iterations, {self.nfev} simulations, {self.solve_time_s:.1f} s"
+            f"{self.nit} iterations, {self.nfev} cost evaluations, {self.nsim} simulations, "
+            f"{self.solve_time_s:.1f} s"
         )
         return "\n".join(rows)
 
@@ -238,6 +243,7 @@ class MismatchResult:
             "gradient": self.gradient,
             "iterations": self.nit,
             "evaluations": self.nfev,
+            "simulations": self.nsim,
             "solve_time_s": self.solve_time_s,
             "margins": dict(self.margins),
         }
@@ -509,7 +515,9 @@ def solve_mismatch(
         integrator, rtol, atol, rk4_steps: integration inside the optimisation.
         report_rtol, report_atol: tolerances of the final re-simulations of the cubic
             and optimised plans whose errors are reported.
-        maxiter: limit on residual evaluations (``least_squares`` max_nfev).
+        maxiter: limit on cost (residual) evaluations, ``least_squares`` max_nfev; each
+            is one simulation (with sensitivities), plus 2 nx more per Jacobian with
+            finite differences.
         ftol: stop when an iteration lowers J by less than this fraction
             (``least_squares`` ftol).
         tracking_tol: stop as soon as the RMS-equivalent error sqrt(J / T) is below
@@ -610,6 +618,7 @@ def solve_mismatch(
         gradient=gradient,
         nit=iterations,
         nfev=evaluations,
+        nsim=objective.nsim,
         solve_time_s=elapsed,
         margins=margins,
     )

@@ -96,7 +96,8 @@ def time_average(t: np.ndarray, values: np.ndarray) -> np.ndarray:
     duration = t[-1] - t[0]
     if len(t) % 2 == 1 and len(t) >= 3:
         return np.tensordot(simpson_weights(len(t)), values, axes=1)
-    return np.trapezoid(values, t, axis=0) / duration
+    dt = np.diff(t).reshape((-1,) + (1,) * (np.ndim(values) - 1))
+    return np.sum(0.5 * (values[1:] + values[:-1]) * dt, axis=0) / duration
 
 
 class PlanEvaluator:
@@ -241,7 +242,13 @@ def simulate(
         label: description stored in the result; default the simplified model's label.
     """
     samples = _check_samples(samples)
+    if trajectory.n != robot.n:
+        raise InvalidInputError(f"trajectory has {trajectory.n} joints; robot '{robot.name}' has {robot.n}")
     if isinstance(torque, SimplifiedDynamics):
+        if torque.robot.model.nv != robot.n:
+            raise InvalidInputError(
+                f"the simplified model has {torque.robot.model.nv} joints; robot '{robot.name}' has {robot.n}"
+            )
         label = label or f"actual ({torque.label})"
         torque = open_loop_torque(torque, trajectory)
     elif not callable(torque):

@@ -37,7 +37,7 @@ def no_coriolis():
 
 @pytest.fixture(scope="module")
 def no_velocity_terms():
-    # A budget of 25 simulations (~5 s) already cuts J by ~1e3; the default 200 goes on to ~3e4.
+    # A budget of 25 cost evaluations (~5 s) already cuts J by ~1e3; the default 200 reaches ~3e4.
     return solve_mismatch(example2(), "coriolis,centrifugal", maxiter=25)
 
 

@@ -9,7 +9,7 @@ import robots
 from planner.basis import Trajectory
 from planner.exceptions import InvalidInputError
 from planner.simplified import SimplifiedDynamics
-from planner.simulate import PlanEvaluator, simulate
+from planner.simulate import PlanEvaluator, simulate, time_average
 
 DEG = np.pi / 180
 
@@ -109,3 +109,14 @@ def test_bad_options_raise(two_link):
         simulate(two_link, traj, model, samples=1)
     with pytest.raises(InvalidInputError, match="torque must be"):
         simulate(two_link, traj, "coriolis")
+    with pytest.raises(InvalidInputError, match="simplified model has 6 joints; robot 'two-link' has 2"):
+        simulate(two_link, traj, SimplifiedDynamics(robots.load("ur5")))
+
+
+def test_time_average_simpson_and_trapezoid():
+    # Simpson is exact for cubics; the trapezoid rule's error for t^2 on [0, 2] with
+    # 9 intervals is h^2 (b - a) f'' / 12 / (b - a) = (2/9)^2 / 6 exactly.
+    odd = np.linspace(0.0, 2.0, 11)
+    assert time_average(odd, odd**3) == pytest.approx(2.0, rel=1e-14)
+    even = np.linspace(0.0, 2.0, 10)
+    assert time_average(even, even**2) == pytest.approx(4.0 / 3.0 + (2.0 / 9.0) ** 2 / 6.0, rel=1e-12)
