@@ -11,7 +11,9 @@ coefficients and free boundary accelerations (same basis and boundary conditions
 
 w = 100 by default (eq. 18), the error-rate terms optional. J is a sum of squares of
 residuals on the sample grid (Simpson weights), so it is solved by
-``scipy.optimize.least_squares`` (trust-region reflective, Gauss-Newton steps).
+``scipy.optimize.least_squares`` (trust-region reflective, Gauss-Newton steps) on
+variables whitened by the plan's own Sobolev metric (:func:`plan_metric`), so a
+trust-region step bounds how much the planned motion changes.
 
 Gradients: by default the residual Jacobian comes from forward sensitivity equations
 integrated with the state. For S = d(q, qd)/dx,
@@ -57,7 +59,8 @@ from planner.simulate import (
 GRADIENTS = ("sensitivity", "finite-difference")
 DEFAULT_FINAL_WEIGHT = 100.0
 # Optimisation tolerances: integration errors ~1e-8 rad sit far below the tracking
-# errors the optimiser resolves (>~1e-5 rad), and cost half of 1e-9/1e-11.
+# errors the optimiser resolves (>~1e-5 rad) and take fewer steps than the reporting
+# tolerances 1e-9/1e-11.
 OPT_RTOL = 1e-8
 OPT_ATOL = 1e-10
 # Finite-difference step on the decision variables (Fourier amplitudes [rad],
