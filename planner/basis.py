@@ -24,7 +24,7 @@ MAX_ORDER = 3  # position, velocity, acceleration, jerk
 
 
 @lru_cache(maxsize=1)
-def _hermite_monomials() -> np.ndarray:
+def hermite_monomials() -> np.ndarray:
     """Monomial coefficients (6, 6) of the quintic Hermite basis on [0, 1].
 
     Column j holds the coefficients of the basis function that has unit value for
@@ -47,7 +47,7 @@ def _monomial_derivatives(s: np.ndarray, order: int) -> np.ndarray:
     return out
 
 
-def _fourier_derivatives(s: np.ndarray, terms: int, order: int) -> np.ndarray:
+def fourier_derivatives(s: np.ndarray, terms: int, order: int) -> np.ndarray:
     """d^order/ds^order of [cos(k pi s)]_k and [sin(k pi s)]_k, shape (N, 2K)."""
     w = np.pi * np.arange(1, terms + 1)
     phase = np.outer(s, w) + order * np.pi / 2  # derivative of cos/sin shifts phase
@@ -66,15 +66,15 @@ def basis_matrices(s: np.ndarray, terms: int, order: int) -> np.ndarray:
     if not 0 <= order <= MAX_ORDER:
         raise ValueError(f"order must be 0..{MAX_ORDER}, got {order}")
     s = np.atleast_1d(np.asarray(s, dtype=float))
-    hermite = _monomial_derivatives(s, order) @ _hermite_monomials()  # (N, 6)
+    hermite = _monomial_derivatives(s, order) @ hermite_monomials()  # (N, 6)
     if terms == 0:
         return hermite
     ends = np.array([0.0, 1.0])
     # Fourier values at the boundaries, ordered like the boundary conditions.
     at_ends = np.vstack(
-        [_fourier_derivatives(ends, terms, m)[e] for e in (0, 1) for m in (0, 1, 2)]
+        [fourier_derivatives(ends, terms, m)[e] for e in (0, 1) for m in (0, 1, 2)]
     )  # (6, 2K)
-    fourier = _fourier_derivatives(s, terms, order) - hermite @ at_ends
+    fourier = fourier_derivatives(s, terms, order) - hermite @ at_ends
     return np.hstack([hermite, fourier])
 
 

@@ -20,7 +20,7 @@ import numpy as np
 import pinocchio as pin
 from scipy.integrate import solve_ivp
 
-from planner.basis import Trajectory, _fourier_derivatives, _hermite_monomials
+from planner.basis import Trajectory, fourier_derivatives, hermite_monomials
 from planner.dynamics import simpson_weights
 from planner.exceptions import InvalidInputError
 from planner.simplified import SimplifiedDynamics
@@ -115,10 +115,10 @@ class PlanEvaluator:
         Y = trajectory.coefficients() if coefficients is None else np.asarray(coefficients, dtype=float)
         self.t0, self.duration, self.terms = trajectory.t0, trajectory.duration, K
         ends = np.array([0.0, 1.0])
-        at_ends = np.vstack([_fourier_derivatives(ends, K, m)[e] for e in (0, 1) for m in (0, 1, 2)])
+        at_ends = np.vstack([fourier_derivatives(ends, K, m)[e] for e in (0, 1) for m in (0, 1, 2)])
         flat = Y.reshape(Y.shape[0], -1)
         self._shape = Y.shape[1:]
-        poly = _hermite_monomials() @ (flat[:6] - at_ends @ flat[6:])  # (6, m): sum_p C_p s^p
+        poly = hermite_monomials() @ (flat[:6] - at_ends @ flat[6:])  # (6, m): sum_p C_p s^p
         self._poly = [
             poly,
             poly[1:] * np.arange(1, 6)[:, None],
