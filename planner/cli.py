@@ -47,7 +47,7 @@ def add_motion_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("robot", help="URDF file path, 'two-link', or an example-robot-data name")
     p.add_argument("--joints", help="comma-separated joints to plan (default: all but grippers)")
     p.add_argument("--q0", nargs="+", required=True, metavar="Q", help="initial joint positions")
-    p.add_argument("--qf", nargs="+", required=True, metavar="Q", help="final joint positions")
+    p.add_argument("--qf", nargs="+", metavar="Q", help="final joint positions (or give --goal-position)")
     p.add_argument("--qd0", nargs="+", metavar="V", help="initial velocities (default 0)")
     p.add_argument("--qdf", nargs="+", metavar="V", help="final velocities (default 0)")
     p.add_argument("--qdd0", nargs="+", metavar="A", help="fix the initial accelerations")
@@ -99,7 +99,151 @@ def problem_from_args(args: argparse.Namespace):
         state_box=getattr(args, "state_box", False),
         position_limits=not getattr(args, "no_position_limits", False),
         weights=parse_values(getattr(args, "weights", None), "--weights"),
+        **constraint_options(args, scale),
     )
+
+
+def add_constraint_arguments(p: argparse.ArgumentParser) -> None:
+    """Limits, obstacles, end-effector goal and via points (options of ``plan``)."""
+    g = p.add_argument_group("limits (URDF torque and velocity limits apply unless disabled)")
+    g.add_argument(
+        "--torque-limit", nargs="+", metavar="T", help="|tau| limits [N m]: one or per joint, inf = none"
+    )
+    g.add_argument("--no-torque-limits", action="store_true", help="ignore the URDF effort limits")
+    g.add_argument(
+        "--velocity-limit", nargs="+", metavar="V", help="|qd| limits [rad/s] (deg/s with --degrees)"
+    )
+    g.add_argument("--no-velocity-limits", action="store_true", help="ignore the URDF velocity limits")
+    g.add_argument("--accel-limit", nargs="+", metavar="A", help="|qdd| limits [rad/s^2]: one or per joint")
+    g.add_argument("--jerk-limit", nargs="+", metavar="J", help="|qddd| limits [rad/s^3]: one or per joint")
+    g = p.add_argument_group("obstacles (world frame, metres)")
+    g.add_argument("--obstacle", action="append", metavar="SPEC", help=f"repeatable: {CLI_OBSTACLE_FORMS}")
+    g.add_argument(
+        "--obstacles", metavar="FILE", help='JSON list of obstacle dicts ({"type": "sphere", ...})'
+    )
+    g.add_argument(
+        "--clearance", type=float, metavar="M", help="least link-obstacle distance [m] (default 0.02)"
+    )
+    g.add_argument(
+        "--self-collision", action="append", metavar="LINK_A,LINK_B", help="repeatable: keep two links apart"
+    )
+    g = p.add_argument_group("end-effector goal and via points")
+    g.add_argument("--frame", help="end-effector frame of --goal-position and --via-position")
+    g.add_argument(
+        "--goal-position", nargs=3, metavar=("X", "Y", "Z"), help="final frame position [m]; qf free"
+    )
+    g.add_argument("--goal-rpy", nargs=3, metavar=("R", "P", "Y"), help="final frame roll, pitch, yaw [rad]")
+    g.add_argument("--posture", nargs="+", metavar="Q", help="preferred final joint positions for a goal")
+    g.add_argument("--posture-weight", type=float, metavar="W", help="weight of the posture cost (default 1)")
+    g.add_argument(
+        "--via", action="append", metavar="T:Q1,...", help="repeatable: joint positions at time T [s]"
+    )
+    g.add_argument(
+        "--via-position", action="append", metavar="T:X,Y,Z", help="repeatable: frame position at T"
+    )
+    g.add_argument(
+        "--accel-weight", type=float, metavar="W", help="acceleration regulariser weight (default 0)"
+    )
+    g.add_argument(
+        "--resample", type=int, default=0, metavar="R", help="re-solve with doubled samples up to R times"
+    )
+
+
+CLI_OBSTACLE_FORMS = "sphere:x,y,z,r | box:x,y,z,sx,sy,sz[,roll,pitch,yaw] | capsule:ax,ay,az,bx,by,bz,r"
+
+
+def _limit_option(args: argparse.Namespace, name: str, scale: float) -> object:
+    """Problem value of a limit option: None to keep the default, False to disable, else values."""
+    if getattr(args, f"no_{name}_limits", False):
+        if getattr(args, f"{name}_limit", None) is not None:
+            raise InvalidInputError(f"give --{name}-limit or --no-{name}-limits, not both")
+        return False
+    values = parse_values(getattr(args, f"{name}_limit", None), f"--{name}-limit")
+    return None if values is None else values * scale
+
+
+def _timed(spec: str, what: str, size: int | None) -> tuple[float, np.ndarray]:
+    """'T:v1,v2,...' -> (T, values)."""
+    time, sep, rest = str(spec).partition(":")
+    try:
+        t = float(time)
+    except ValueError:
+        raise InvalidInputError(f"{what} '{spec}' must look like T:v1,v2,... with T a time [s]") from None
+    values = parse_values([rest], what) if sep else None
+    if values is None or (size is not None and values.size != size):
+        n = "values" if size is None else f"{size} values"
+        raise InvalidInputError(f"{what} '{spec}' needs a time and {n}: T:v1,v2,...")
+    return t, values
+
+
+def constraint_options(args: argparse.Namespace, scale: float = 1.0) -> dict:
+    """Problem keyword arguments of the constraint options; commands without them get {}.
+
+    ``scale`` converts user angles to radians (pi/180 with --degrees); torque limits
+    and positions in metres are not scaled.
+    """
+    from planner.goals import FrameTarget, ViaPoint
+    from planner.obstacles import load_obstacles, parse_obstacle
+
+    out: dict = {}
+    torque = _limit_option(args, "torque", 1.0)
+    velocity = _limit_option(args, "velocity", scale)
+    for key, value in (("torque_limits", torque), ("velocity_limits", velocity)):
+        if value is not None:
+            out[key] = value
+    for key, name in (("accel_limits", "accel_limit"), ("jerk_limits", "jerk_limit")):
+        values = parse_values(getattr(args, name, None), "--" + name.replace("_", "-"))
+        if values is not None:
+            out[key] = values * scale
+    obstacles = [parse_obstacle(spec) for spec in getattr(args, "obstacle", None) or []]
+    if getattr(args, "obstacles", None):
+        obstacles += load_obstacles(args.obstacles)
+    if obstacles:
+        out["obstacles"] = obstacles
+    if getattr(args, "clearance", None) is not None:
+        out["clearance"] = args.clearance
+    pairs = []
+    for spec in getattr(args, "self_collision", None) or []:
+        names = [v.strip() for v in spec.split(",")]
+        if len(names) != 2 or not all(names):
+            raise InvalidInputError(f"--self-collision '{spec}' must be two link names: LINK_A,LINK_B")
+        pairs.append(tuple(names))
+    if pairs:
+        out["self_collision"] = pairs
+    frame = getattr(args, "frame", None)
+    position = getattr(args, "goal_position", None)
+    rpy = getattr(args, "goal_rpy", None)
+    via_positions = getattr(args, "via_position", None) or []
+    if (position is not None or via_positions) and not frame:
+        raise InvalidInputError(
+            "--goal-position and --via-position need --frame (an end-effector frame name)"
+        )
+    if rpy is not None and position is None:
+        raise InvalidInputError("--goal-rpy needs --goal-position")
+    if position is not None:
+        p = parse_values(position, "--goal-position")
+        if rpy is None:
+            out["goal"] = FrameTarget(frame, p)
+        else:
+            out["goal"] = FrameTarget.from_rpy(frame, p, parse_values(rpy, "--goal-rpy") * scale)
+    elif getattr(args, "qf", None) is None and hasattr(args, "goal_position"):
+        raise InvalidInputError("give --qf (final joint positions) or --frame with --goal-position")
+    if getattr(args, "posture", None) is not None:
+        out["posture"] = parse_values(args.posture, "--posture") * scale
+    if getattr(args, "posture_weight", None) is not None:
+        out["posture_weight"] = args.posture_weight
+    vias = []
+    for spec in getattr(args, "via", None) or []:
+        t, q = _timed(spec, "--via", None)
+        vias.append(ViaPoint(t, q=q * scale))
+    for spec in via_positions:
+        t, p = _timed(spec, "--via-position", 3)
+        vias.append(ViaPoint(t, target=FrameTarget(frame, p)))
+    if vias:
+        out["via_points"] = vias
+    if getattr(args, "accel_weight", None) is not None:
+        out["accel_weight"] = args.accel_weight
+    return out
 
 
 def _summary_json(result) -> dict:
@@ -130,7 +274,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from planner.solve import solve
 
     problem = problem_from_args(args)
-    result = solve(problem, method=args.method, maxiter=args.maxiter)
+    result = solve(problem, method=args.method, maxiter=args.maxiter, resample=getattr(args, "resample", 0))
     accepted = result.success or args.accept_unconverged
     if args.out and accepted:
         result.save(args.out)
@@ -166,6 +310,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--state-box", action="store_true", help="keep each joint between its q0 and qf")
     plan.add_argument("--no-position-limits", action="store_true", help="ignore URDF position limits")
     plan.add_argument("--weights", nargs="+", metavar="W", help="per-joint effort weights")
+    add_constraint_arguments(plan)
     plan.add_argument("--method", default="slsqp", choices=METHODS, help="solver (default slsqp)")
     plan.add_argument("--maxiter", type=int, help="solver iteration limit")
     plan.add_argument("--out", help="write the JSON trajectory file here")

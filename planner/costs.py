@@ -77,3 +77,25 @@ class Duration:
         if nlp.free_tf:
             grad[-1] = self.weight
         return grad
+
+
+@dataclass(frozen=True)
+class Posture:
+    """Terminal cost J = w |qf - q_pref|^2 [rad^2] (paper eq. 3's f) for a free final configuration.
+
+    Keeps a redundant arm's final posture near a preferred one when an end-effector
+    goal leaves it free. The final configuration is the last sample (s = 1).
+    """
+
+    weight: float
+    preferred: np.ndarray
+    name: str = "posture"
+
+    def value(self, nlp: NLP, smp: Samples) -> float:
+        """w times the squared distance of the final configuration to the preferred one."""
+        d = smp.q[-1] - self.preferred
+        return self.weight * float(d @ d)
+
+    def gradient(self, nlp: NLP, smp: Samples) -> np.ndarray:
+        """dJ/dx (nx,), exact: only the free qf entries see it."""
+        return 2.0 * self.weight * (smp.q[-1] - self.preferred) @ smp.dq[-1]

@@ -2,11 +2,14 @@
 
 Decision vector layout (joint-major, then time):
 
-    x = [z_0, ..., z_{n-1}, tf?],  z_i = [qdd0_i?, qddf_i?, a_i1..a_iK, b_i1..b_iK]
+    x = [z_0, ..., z_{n-1}, tf?],  z_i = [qdd0_i?, qddf_i?, qf_i?, a_i1..a_iK, b_i1..b_iK]
 
-where ``?`` marks entries present only when free. For a fixed final time the samples
-of q, qd, qdd, qddd are affine in x (the basis matrices are kept), and the tf column
-of every Jacobian is differentiated analytically, so no finite differences are used.
+where ``?`` marks entries present only when free: boundary accelerations unless
+fixed, the final configuration qf for an end-effector goal (it fills row 3 of the
+coefficient vector y, see :mod:`planner.basis`), the final time if free. For a fixed
+final time the samples of q, qd, qdd, qddd are affine in x (the basis matrices are
+kept), and the tf column of every Jacobian is differentiated analytically, so no
+finite differences are used.
 """
 
 from __future__ import annotations
@@ -17,6 +20,8 @@ import numpy as np
 
 from planner.basis import MAX_ORDER, Trajectory, basis_matrices
 from planner.dynamics import inverse_dynamics, inverse_dynamics_derivatives, simpson_weights
+from planner.goals import event_instants
+from planner.kinematics import IKResult, inverse_kinematics
 from planner.problem import Problem
 
 QUANTITIES = ("q", "qd", "qdd", "qddd")
@@ -65,7 +70,8 @@ class NLP:
     Creates one ``pinocchio.Data`` and the basis matrices once; every evaluation
     reuses them. Grids: ``"samples"`` (cost quadrature and constraints),
     ``"constraints"`` (the samples plus ``extra_s``, points added where a dense check
-    found a violation) and ``"dense"`` (the check grid, ``check_factor`` x finer).
+    found a violation), ``"dense"`` (the check grid, ``check_factor`` x finer) and
+    ``"events"`` (the instants of the goal and via points, if any).
     """
 
     def __init__(self, problem: Problem, extra_s: np.ndarray = ()) -> None:
@@ -76,7 +82,8 @@ class NLP:
         self.free_qdd0 = p.qdd0 is None
         self.free_qddf = p.qddf is None
         self.free_tf = p.free_time
-        self.nz = int(self.free_qdd0) + int(self.free_qddf) + 2 * p.terms
+        self.free_qf = p.free_final
+        self.nz = int(self.free_qdd0) + int(self.free_qddf) + int(self.free_qf) + 2 * p.terms
         self.nx = self.n * self.nz + int(self.free_tf)
         self.data = p.robot.model.createData()
         self.weights = simpson_weights(p.samples)
@@ -87,6 +94,9 @@ class NLP:
         self._grids = {"samples": self.grid, "dense": self.dense_grid}
         if self.extra_s.size:
             self._grids["constraints"] = np.union1d(self.grid, self.extra_s)
+        self.event_s = event_instants(p)
+        if self.event_s.size:
+            self._grids["events"] = self.event_s
         self._bases = {
             name: [basis_matrices(g, p.terms, m) for m in range(MAX_ORDER + 1)]
             for name, g in self._grids.items()
@@ -94,8 +104,10 @@ class NLP:
         # Rows of the coefficient vector y that the free variables of one joint fill.
         rows = ([2] if self.free_qdd0 else []) + ([5] if self.free_qddf else [])
         self._accel_rows = rows
+        rows = rows + ([3] if self.free_qf else [])
         self._z_rows = np.array(rows + list(range(6, 6 + 2 * p.terms)), dtype=int)
         self._cache: dict[str, tuple[bytes, Samples]] = {}
+        self._ik: IKResult | None = None
 
     def with_extra_points(self, s: np.ndarray) -> NLP:
         """The same NLP with constraints also enforced at normalised times ``s``."""
@@ -123,9 +135,11 @@ class NLP:
         col += int(self.free_qdd0)
         qddf = p.qddf if not self.free_qddf else z[:, col]
         col += int(self.free_qddf)
+        qf = p.qf if not self.free_qf else z[:, col]
+        col += int(self.free_qf)
         K = self.terms
         a, b = z[:, col : col + K], z[:, col + K : col + 2 * K]
-        return Trajectory(p.t0, self.tf(x), p.q0, p.qd0, qdd0, p.qf, p.qdf, qddf, a, b)
+        return Trajectory(p.t0, self.tf(x), p.q0, p.qd0, qdd0, qf, p.qdf, qddf, a, b)
 
     def pack(self, traj: Trajectory) -> np.ndarray:
         """Decision vector of a trajectory with this problem's boundary states."""
@@ -134,14 +148,33 @@ class NLP:
             parts.append(traj.qdd0[:, None])
         if self.free_qddf:
             parts.append(traj.qddf[:, None])
-        parts += [np.asarray(traj.a), np.asarray(traj.b)]
+        if self.free_qf:
+            parts.append(np.asarray(traj.qf)[:, None])
+        parts += [np.asarray(traj.a).reshape(self.n, -1), np.asarray(traj.b).reshape(self.n, -1)]
         x = np.hstack(parts).reshape(-1)
         return np.append(x, traj.tf) if self.free_tf else x
 
+    def final_configuration_guess(self) -> IKResult:
+        """Inverse kinematics of the goal: the initial guess of a free final configuration.
+
+        Starts from ``qf`` if given, else the preferred ``posture``, else ``q0``, so
+        the motion found is near the posture the user had in mind. Computed once.
+        """
+        if self._ik is None:
+            p = self.problem
+            seed = next(v for v in (p.qf, p.posture, p.q0) if v is not None)
+            g = p.goal
+            self._ik = inverse_kinematics(p.robot, g.frame, g.position, g.rotation, seed)
+        return self._ik
+
     def initial_guess(self) -> np.ndarray:
-        """The cubic-polynomial trajectory (paper's initial guess) as a decision vector."""
+        """The cubic-polynomial trajectory (paper's initial guess) as a decision vector.
+
+        For an end-effector goal the cubic ends at the inverse-kinematics solution.
+        """
         p = self.problem
-        cubic = Trajectory.cubic(p.t0, p.tf, p.q0, p.qf, p.qd0, p.qdf, p.terms)
+        qf = self.final_configuration_guess().q if self.free_qf else p.qf
+        cubic = Trajectory.cubic(p.t0, p.tf, p.q0, qf, p.qd0, p.qdf, p.terms)
         if not self.free_qdd0 or not self.free_qddf:
             # Fixed accelerations replace the cubic's own; the quintic absorbs them.
             cubic = Trajectory(

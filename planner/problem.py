@@ -2,18 +2,22 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from planner.exceptions import InvalidInputError
+from planner.goals import FrameTarget, ViaPoint
+from planner.obstacles import Obstacle, obstacle_from_dict
 
 if TYPE_CHECKING:  # robots imports planner.exceptions: avoid the cycle at run time
     from robots import Robot
 
 DEFAULT_SAMPLES = 101
 DEFAULT_TF_MIN_S = 0.01
+DEFAULT_CLEARANCE_M = 0.02
 
 
 def _vector(value: object, n: int, what: str, joints: tuple[str, ...]) -> np.ndarray:
@@ -30,6 +34,31 @@ def _vector(value: object, n: int, what: str, joints: tuple[str, ...]) -> np.nda
     return arr
 
 
+def _limits(
+    value: object, default: np.ndarray | None, n: int, what: str, joints: tuple[str, ...]
+) -> np.ndarray:
+    """Per-joint limits (n,), inf = none: True = ``default`` (URDF), False/None = none, else values."""
+    if value is None or value is False or (isinstance(value, np.bool_) and not value):
+        return np.full(n, np.inf)
+    if value is True or isinstance(value, np.bool_):
+        return np.full(n, np.inf) if default is None else np.asarray(default, dtype=float).copy()
+    try:
+        arr = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise InvalidInputError(
+            f"{what} must be True, False, a number or {n} numbers, got {value!r}"
+        ) from None
+    if arr.size == 1:
+        arr = np.full(n, arr[0])
+    if arr.size != n:
+        raise InvalidInputError(
+            f"{what} has {arr.size} values; robot has {n} planned joints ({', '.join(joints)})"
+        )
+    if np.any(np.isnan(arr)) or np.any(arr <= 0):
+        raise InvalidInputError(f"{what} must be > 0 (inf for no limit), got {arr.tolist()}")
+    return arr
+
+
 def _positive(value: float, what: str) -> float:
     try:
         v = float(value)
@@ -42,16 +71,28 @@ def _positive(value: float, what: str) -> float:
 
 @dataclass
 class Problem:
-    """Point-to-point motion of the robot's planned joints from rest state to rest state.
+    """Point-to-point motion of the robot's planned joints, with limits, obstacles and goals.
 
     Joint values in [rad] ([m] for prismatic joints), times in [s], in ``robot.joints``
     order. Boundary accelerations are free unless given (``qdd0``/``qddf``). The final
     time is fixed at ``tf`` unless ``tf_range = (lo, hi)`` makes it free within
     [lo, hi], in which case ``tf`` is the initial guess (default: ``hi``).
 
+    The final state is ``qf`` in joint space, or an end-effector ``goal`` (a frame
+    placed at a position or pose): the final configuration is then free (paper eq. 3),
+    ``qf`` if given is only the starting point of the inverse kinematics that makes
+    its initial guess, and ``posture`` adds ``posture_weight |qf - posture|^2``.
+
+    Limits are hard constraints at every instant, certified on the dense grid:
+    ``True`` takes the URDF's (effort, velocity), ``False``/None means none, a number
+    or (n,) array overrides per joint (``inf`` disables one joint). Torque and
+    velocity limits are ON by default (a URDF 0 or missing limit means none, so the
+    paper's two-link arm is unconstrained); acceleration and jerk limits are off.
+
     Attributes:
         robot: the robot, with its planned joints and limits.
-        q0, qf: initial and final joint positions (n,).
+        q0: initial joint positions (n,).
+        qf: final joint positions (n,); with a ``goal``, optional IK starting point.
         qd0, qdf: initial and final joint velocities (n,) [rad/s], default zero.
         qdd0, qddf: fixed boundary accelerations (n,) [rad/s^2], or None for free.
         tf: final time [s] (fixed), or initial guess for a free final time.
@@ -67,11 +108,25 @@ class Problem:
         time_weight: cost per second of motion [cost unit / s] (default 0), for
             free-final-time problems that trade effort against duration.
         check_factor: the dense check grid has ``check_factor`` x more intervals.
+        torque_limits: |tau_i| <= limit_i [N m]; True = URDF effort limits.
+        velocity_limits: |qd_i| <= limit_i [rad/s]; True = URDF velocity limits.
+        accel_limits: |qdd_i| <= limit_i [rad/s^2], or None.
+        jerk_limits: |qddd_i| <= limit_i [rad/s^3], or None.
+        obstacles: world-frame Sphere/Box/Capsule obstacles (or their dicts).
+        clearance: least distance [m] between any moving robot geometry and any
+            obstacle, and between the bodies of each self-collision pair.
+        self_collision: pairs of link (or geometry) names kept ``clearance`` apart.
+        goal: end-effector FrameTarget reached at tf, or None for the joint-space qf.
+        posture: preferred final configuration (n,) for a goal problem, or None.
+        posture_weight: weight of the posture cost [cost unit / rad^2].
+        via_points: ViaPoints (joint values or frame targets at given times).
+
+    After validation the four limit fields hold (n,) arrays, ``inf`` where unlimited.
     """
 
     robot: Robot
     q0: np.ndarray
-    qf: np.ndarray
+    qf: np.ndarray | None = None
     qd0: np.ndarray | None = None
     qdf: np.ndarray | None = None
     qdd0: np.ndarray | None = None
@@ -87,6 +142,17 @@ class Problem:
     accel_weight: float = 0.0
     time_weight: float = 0.0
     check_factor: int = 10
+    torque_limits: bool | float | np.ndarray | None = True
+    velocity_limits: bool | float | np.ndarray | None = True
+    accel_limits: float | np.ndarray | None = None
+    jerk_limits: float | np.ndarray | None = None
+    obstacles: Sequence[Obstacle] = ()
+    clearance: float = DEFAULT_CLEARANCE_M
+    self_collision: Sequence[tuple[str, str]] = ()
+    goal: FrameTarget | None = None
+    posture: np.ndarray | None = None
+    posture_weight: float = 1.0
+    via_points: Sequence[ViaPoint] = ()
     _validated: bool = field(default=False, init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -102,11 +168,19 @@ class Problem:
         """True when the final time is a decision variable."""
         return self.tf_range is not None
 
+    @property
+    def free_final(self) -> bool:
+        """True when the final configuration is a decision variable (end-effector goal)."""
+        return self.goal is not None
+
     def validate(self) -> None:
         """Convert and check every field; raise InvalidInputError naming the first bad one."""
         n, joints = self.robot.n, self.robot.joints
         self.q0 = _vector(self.q0, n, "q0", joints)
-        self.qf = _vector(self.qf, n, "qf", joints)
+        if self.goal is None and self.qf is None:
+            raise InvalidInputError("give qf (final joint positions) or goal (an end-effector FrameTarget)")
+        if self.qf is not None:
+            self.qf = _vector(self.qf, n, "qf", joints)
         zeros = np.zeros(n)
         self.qd0 = zeros.copy() if self.qd0 is None else _vector(self.qd0, n, "qd0", joints)
         self.qdf = zeros.copy() if self.qdf is None else _vector(self.qdf, n, "qdf", joints)
@@ -171,5 +245,104 @@ class Problem:
             setattr(self, name, value)
         if self.position_limits:
             self.robot.check_within_limits(self.q0, "q0")
-            self.robot.check_within_limits(self.qf, "qf")
+            if self.qf is not None:
+                self.robot.check_within_limits(self.qf, "qf")
+        self._validate_limits()
+        self._validate_goal()
+        self._validate_geometry()
         self._validated = True
+
+    def _validate_limits(self) -> None:
+        robot, n, joints = self.robot, self.robot.n, self.robot.joints
+        self.torque_limits = _limits(self.torque_limits, robot.effort_limit, n, "torque_limits", joints)
+        self.velocity_limits = _limits(
+            self.velocity_limits, robot.velocity_limit, n, "velocity_limits", joints
+        )
+        self.accel_limits = _limits(self.accel_limits, None, n, "accel_limits", joints)
+        self.jerk_limits = _limits(self.jerk_limits, None, n, "jerk_limits", joints)
+        checks = [
+            ("qd0", self.qd0, self.velocity_limits, "rad/s"),
+            ("qdf", self.qdf, self.velocity_limits, "rad/s"),
+        ]
+        checks += [
+            (k, v, self.accel_limits, "rad/s^2") for k, v in (("qdd0", self.qdd0), ("qddf", self.qddf))
+        ]
+        for what, value, limit, unit in checks:
+            if value is None:
+                continue
+            bad = np.flatnonzero(np.abs(value) > limit + 1e-12)
+            if bad.size:
+                i = int(bad[0])
+                raise InvalidInputError(
+                    f"{what}[{i}] = {value[i]:.6g} {unit} for joint '{joints[i]}' exceeds its limit "
+                    f"{limit[i]:.6g} {unit}"
+                )
+
+    def _validate_goal(self) -> None:
+        from planner.kinematics import frame_id
+
+        n, joints = self.robot.n, self.robot.joints
+        if self.goal is not None:
+            if not isinstance(self.goal, FrameTarget):
+                raise InvalidInputError(
+                    f"goal must be a planner.goals.FrameTarget, got {type(self.goal).__name__}"
+                )
+            frame_id(self.robot, self.goal.frame)
+            if self.state_box:
+                raise InvalidInputError(
+                    "state_box needs a joint-space qf; it cannot be used with an end-effector goal"
+                )
+        if self.posture is not None:
+            if self.goal is None:
+                raise InvalidInputError(
+                    "posture needs an end-effector goal (the final configuration is fixed by qf)"
+                )
+            self.posture = _vector(self.posture, n, "posture", joints)
+        try:
+            self.posture_weight = float(self.posture_weight)
+        except (TypeError, ValueError):
+            raise InvalidInputError(
+                f"posture_weight must be a number >= 0, got {self.posture_weight!r}"
+            ) from None
+        if not (np.isfinite(self.posture_weight) and self.posture_weight >= 0):
+            raise InvalidInputError(
+                f"posture_weight must be a finite number >= 0, got {self.posture_weight!r}"
+            )
+        vias = tuple(self.via_points or ())
+        for k, via in enumerate(vias):
+            if not isinstance(via, ViaPoint):
+                raise InvalidInputError(f"via_points[{k}] must be a planner.goals.ViaPoint, got {via!r}")
+            if self.free_time:
+                raise InvalidInputError("via points need a fixed final time (tf without tf_range)")
+            if not self.t0 < via.time < self.tf:
+                raise InvalidInputError(
+                    f"via_points[{k}] time {via.time:g} s must lie strictly between t0 = {self.t0:g} s "
+                    f"and tf = {self.tf:g} s"
+                )
+            if via.q is not None:
+                q = _vector(via.q, n, f"via_points[{k}].q", joints)
+                if self.position_limits:
+                    self.robot.check_within_limits(q, f"via_points[{k}].q")
+            else:
+                frame_id(self.robot, via.target.frame)
+        times = [v.time for v in vias]
+        if len(set(times)) != len(times):
+            raise InvalidInputError(f"via points must have distinct times, got {times}")
+        self.via_points = vias
+
+    def _validate_geometry(self) -> None:
+        self.obstacles = tuple(obstacle_from_dict(o) for o in (self.obstacles or ()))
+        try:
+            self.clearance = float(self.clearance)
+        except (TypeError, ValueError):
+            raise InvalidInputError(
+                f"clearance must be a distance >= 0 [m], got {self.clearance!r}"
+            ) from None
+        if not (np.isfinite(self.clearance) and self.clearance >= 0):
+            raise InvalidInputError(f"clearance must be a finite distance >= 0 [m], got {self.clearance!r}")
+        pairs = []
+        for pair in self.self_collision or ():
+            if isinstance(pair, str) or len(pair) != 2 or not all(isinstance(p, str) for p in pair):
+                raise InvalidInputError(f"a self-collision pair must be two link names, got {pair!r}")
+            pairs.append((pair[0], pair[1]))
+        self.self_collision = tuple(pairs)

@@ -18,19 +18,22 @@ join the constraint points and the solve resumes (``refine`` rounds at most).
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 from scipy.optimize import Bounds, NonlinearConstraint, OptimizeResult, minimize
 
-from planner.constraints import SampleBounds, problem_constraints
-from planner.costs import Acceleration, Duration, Effort
+from planner.constraints import PathConstraint, problem_constraints
+from planner.costs import Acceleration, Duration, Effort, Posture
 from planner.exceptions import InvalidInputError
+from planner.goals import problem_equalities
 from planner.nlp import NLP, Samples
 from planner.problem import Problem
 from planner.result import Result
 
 METHODS = ("slsqp", "trust-constr", "nelder-mead")
 PENALTY_WEIGHT = 1e4  # Nelder-Mead: weight of squared violations, cost scaled to 1 at the guess
+BACKOFF_FRACTION = 1e-3  # overshoots below this share of a column's scale are tightened away
 
 
 def solve(
@@ -41,67 +44,211 @@ def solve(
     tol: float | None = None,
     x0: np.ndarray | None = None,
     refine: int = 5,
+    resample: int = 0,
 ) -> Result:
-    """Plan the trajectory of ``problem``; never raises for non-convergence.
+    """Plan the trajectory of ``problem``; never raises for non-convergence or infeasibility.
 
     Args:
         problem: what to plan.
         method: one of ``METHODS``.
         maxiter: iteration limit per round (default 500; Nelder-Mead 20000).
         tol: convergence tolerance on the scaled cost (default 1e-12; Nelder-Mead 1e-10).
-        x0: initial decision vector; default the cubic polynomial trajectory.
+        x0: initial decision vector; default the cubic polynomial trajectory (ending at
+            the inverse-kinematics solution for an end-effector goal).
         refine: at most this many rounds of dense-grid refinement.
+        resample: if the dense check still fails after ``refine`` rounds, re-solve up to
+            this many times with the samples doubled (2N - 1), from the last solution.
 
     Returns:
         A Result; ``success`` is False, with ``status`` and ``message`` saying why,
-        when the solver did not converge or a constraint fails the dense check.
+        when the solver did not converge, a constraint fails the dense check
+        ("constraint_violated"), or the solver stopped at a point that violates a
+        constraint ("infeasible", the message names the worst one and by how much).
     """
     method = _check_options(method, maxiter, tol, refine)
+    if not isinstance(resample, (int, np.integer)) or isinstance(resample, bool) or resample < 0:
+        raise InvalidInputError(f"resample must be a whole number >= 0, got {resample!r}")
     nlp = NLP(problem)
     terms = problem_costs(problem)
     constraints = problem_constraints(problem)
+    equalities = problem_equalities(problem)
+    start = time.perf_counter()
     guess = nlp.initial_guess() if x0 is None else np.asarray(x0, dtype=float)
     if guess.shape != (nlp.nx,) or not np.all(np.isfinite(guess)):
         raise InvalidInputError(f"x0 must be {nlp.nx} finite numbers, got shape {guess.shape}")
-    start = time.perf_counter()
     initial = nlp.evaluate(guess)
     initial_cost = sum(t.value(nlp, initial) for t in terms)
-    objective = _Objective(nlp, terms, 1.0 / initial_cost if initial_cost > 1e-12 else 1.0)
-    P = preconditioner(nlp, initial, problem.weights, objective.scale)
-    dense = nlp.evaluate(guess, derivatives=False, grid="dense", dynamics=_dynamics(constraints))
-    active = [c.screen(dense) for c in constraints]
+    scale = 1.0 / initial_cost if initial_cost > 1e-12 else 1.0
     nit = nfev = 0
     x = guess
+    for round_ in range(int(resample) + 1):
+        if round_:
+            nlp = NLP(replace(problem, samples=2 * nlp.problem.samples - 1))
+        objective = _Objective(nlp, terms, scale)
+        res, nlp, counts = _refined(nlp, objective, constraints, equalities, x, method, maxiter, tol, refine)
+        nit, nfev = nit + counts[0], nfev + counts[1]
+        x = np.asarray(res.x, dtype=float)
+        if _solver_status(method, res) != "success" or not _violations(nlp, x, constraints, equalities):
+            break
+    failed = method != "nelder-mead" and _solver_status(method, res) != "success"
+    if failed and constraints and _violations(nlp, x, constraints, equalities):
+        # Phase 1: is there a feasible trajectory at all? Minimise the worst violation.
+        least = _least_violation(nlp, constraints, equalities, guess, maxiter, scale)
+        nit, nfev = nit + least.nit, nfev + least.nfev
+        if _violations(nlp, least.x, constraints, equalities):
+            res = least  # infeasible: report the least-violating trajectory and its violations
+            res.diagnosis, counts = _diagnose(nlp, constraints, equalities, least.x, guess, maxiter, scale)
+            nit, nfev = nit + counts[0], nfev + counts[1]
+        else:  # feasible after all: phase 2 from the feasible point
+            objective = _Objective(nlp, terms, scale)
+            res, nlp, counts = _refined(
+                nlp, objective, constraints, equalities, least.x, method, maxiter, tol, refine
+            )
+            nit, nfev = nit + counts[0], nfev + counts[1]
+    res.nit, res.nfev = nit, nfev
+    elapsed = time.perf_counter() - start
+    return _result(problem, nlp, terms, constraints, equalities, res, method, initial_cost, elapsed)
+
+
+def _refined(nlp, objective, constraints, equalities, x, method, maxiter, tol, refine):
+    """Solve, check on the dense grid, add the points (and columns) that fail, repeat."""
+    problem = nlp.problem
+    dynamics = _dynamics(constraints)
+    P = preconditioner(nlp, nlp.evaluate(x), problem.weights, objective.scale)
+    dense = nlp.evaluate(x, derivatives=False, grid="dense", dynamics=dynamics)
+    active = [c.screen(dense) for c in constraints]
+    backoff = [np.zeros(c.columns) for c in constraints]
+    nit = nfev = 0
+    start = x
     for _ in range(refine + 1):
         objective.nlp = nlp
         if method == "nelder-mead":
-            res = _nelder_mead(nlp, objective, constraints, active, x, maxiter, tol)
+            res = _nelder_mead(nlp, objective, constraints, equalities, active, backoff, x, maxiter, tol)
         else:
-            res = _gradient(nlp, objective, constraints, active, x, method, maxiter, tol, P)
+            res = _gradient(
+                nlp, objective, constraints, equalities, active, backoff, x, method, maxiter, tol, P
+            )
         nit += int(getattr(res, "nit", 0) or 0)
         nfev += int(getattr(res, "nfev", 0) or 0)
         x = np.asarray(res.x, dtype=float)
         if _solver_status(method, res) != "success":
             break
-        dense = nlp.evaluate(x, derivatives=False, grid="dense", dynamics=_dynamics(constraints))
+        dense = nlp.evaluate(x, derivatives=False, grid="dense", dynamics=dynamics)
         changed = False
         for i, c in enumerate(constraints):
-            violated = c.worst_columns(dense) < -c.tolerance
+            worst = c.worst_columns(dense)
+            violated = worst < -c.tolerance
             changed |= bool(np.any(violated & ~active[i]))
-            active[i] = active[i] | violated
+            active[i] = active[i] | violated | c.screen(dense)
+            # A small overshoot between samples that survived the added points: tighten
+            # that column's rows by twice the overshoot (capped), so the next round clears it.
+            small = violated & (-worst < BACKOFF_FRACTION * c.column_scale())
+            backoff[i][small] = np.maximum(backoff[i][small], -2.0 * worst[small])
         found = [c.violation_points(dense) for c in constraints]
         points = np.setdiff1d(np.concatenate(found), nlp.extra_s) if found else np.empty(0)
         if points.size == 0 and not changed:
             break
         if points.size:
             nlp = nlp.with_extra_points(points)
+        if changed:  # a constraint the solver did not see was violated: start again from the guess
+            x = start
         P = preconditioner(nlp, nlp.evaluate(x), problem.weights, objective.scale)
-    res.nit, res.nfev = nit, nfev
-    elapsed = time.perf_counter() - start
-    return _result(problem, nlp, terms, constraints, res, method, initial_cost, elapsed)
+    return res, nlp, (nit, nfev)
 
 
-def _dynamics(constraints: list[SampleBounds]) -> bool:
+def _least_violation(
+    nlp: NLP, constraints: list, equalities: list, x0: np.ndarray, maxiter: int | None, scale: float
+) -> OptimizeResult:
+    """The trajectory minimising the worst scaled violation v of every constraint row, by SLSQP.
+
+    Variables (x, v): minimise v subject to g_k(x) / scale_k + v >= 0 for every row
+    of every column (none screened out) and the equalities. v <= 0 at the end means a
+    feasible point exists; otherwise the violations left there are the honest measure
+    of how far the problem is from feasible. Returned with SLSQP status 4
+    ("incompatible") unless feasible.
+    """
+    masks = [np.ones(c.columns, dtype=bool) for c in constraints]
+    scales = [c.column_scale() for c in constraints]
+    dynamics = _dynamics(constraints)
+    P = preconditioner(nlp, nlp.evaluate(x0), nlp.problem.weights, scale)
+    nx = nlp.nx
+
+    def rows(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        smp = nlp.evaluate(x, grid="constraints", dynamics=dynamics)
+        g = [
+            (c.margins(smp, m).reshape(-1, c.columns) / s).ravel()
+            for c, m, s in zip(constraints, masks, scales)
+        ]
+        J = [
+            (c.jacobian(smp, m).reshape(-1, c.columns, nx) / s[None, :, None]).reshape(-1, nx)
+            for c, m, s in zip(constraints, masks, scales)
+        ]
+        return np.concatenate(g), np.vstack(J)
+
+    efun, ejac = _stacked_equalities(equalities, nlp)
+    g0, _ = rows(x0)
+    v0 = max(0.0, -float(g0.min())) if g0.size else 0.0
+    cons = [
+        {"type": "ineq", "fun": lambda w: rows(x0 + P @ w[:-1])[0] + w[-1],
+         "jac": lambda w: np.hstack([rows(x0 + P @ w[:-1])[1] @ P, np.ones((g0.size, 1))])},
+    ]  # fmt: skip
+    if efun:
+        zero = np.zeros((efun(x0).size, 1))
+        cons.append({"type": "eq", "fun": lambda w: efun(x0 + P @ w[:-1]),
+                     "jac": lambda w: np.hstack([ejac(x0 + P @ w[:-1]) @ P, zero])})  # fmt: skip
+    bounds = [(None, None)] * nx + [(0.0, None)]
+    for i, (lo, hi) in enumerate(nlp.bounds()):
+        if lo is not None or hi is not None:
+            shift = lambda b, i=i: None if b is None else (b - x0[i]) / P[i, i]  # noqa: E731
+            bounds[i] = (shift(lo), shift(hi))
+    res = minimize(
+        lambda w: (w[-1], np.eye(nx + 1)[-1]), np.append(np.zeros(nx), v0), jac=True, method="SLSQP",
+        bounds=bounds, constraints=cons, options={"maxiter": maxiter or 500, "ftol": 1e-12},
+    )  # fmt: skip
+    res.x = x0 + P @ res.x[:-1]
+    res.status = 0 if res.fun <= 0 else 4
+    res.message = "no trajectory of this form meets every constraint; this one violates them least"
+    return res
+
+
+def _diagnose(nlp: NLP, constraints: list, equalities: list, x: np.ndarray, guess, maxiter, scale):
+    """Name what makes a problem infeasible; returns (message, (nit, nfev)).
+
+    Each constraint violated at the least-violating point ``x`` is searched again on its
+    own (with the equalities): those still violated alone are the culprits. The amounts
+    quoted are those of ``x``, the trajectory the result reports.
+    """
+    nit = nfev = 0
+    dense = nlp.evaluate(x, derivatives=False, grid="dense", dynamics=_dynamics(constraints))
+    violated = [c for c in constraints if c.worst(dense) < -c.tolerance]
+    culprits = []
+    for c in violated:
+        least = _least_violation(nlp, [c], equalities, guess, maxiter, scale)
+        nit, nfev = nit + least.nit, nfev + least.nfev
+        if _violations(nlp, least.x, [c], equalities):
+            culprits.append(c)
+    if culprits:
+        names = ", ".join(c.name for c in culprits)
+        text = "; ".join(c.describe(dense) for c in culprits)
+        return f"{text} ({names} cannot be met even without the other constraints)", (nit, nfev)
+    together = "; ".join(text for _, text in _violations(nlp, x, constraints, equalities))
+    return f"{together} (these constraints cannot be met together)", (nit, nfev)
+
+
+def _violations(nlp: NLP, x: np.ndarray, constraints: list, equalities: list) -> list[tuple[float, str]]:
+    """(severity, message) of every constraint violated beyond tolerance on the dense grid, worst first."""
+    dense = nlp.evaluate(x, derivatives=False, grid="dense", dynamics=_dynamics(constraints))
+    out = [(c.severity(dense), c.describe(dense)) for c in constraints if c.worst(dense) < -c.tolerance]
+    if equalities:
+        events = nlp.evaluate(x, derivatives=False, grid="events", dynamics=False)
+        for e in equalities:
+            err = float(e.errors(events).max())
+            if err > e.tolerance:
+                out.append((err / (0.01 if e.unit == "m" else 0.1), e.describe(events)))
+    return sorted(out, key=lambda v: -v[0])
+
+
+def _dynamics(constraints: list[PathConstraint]) -> bool:
     return any(c.needs_dynamics for c in constraints)
 
 
@@ -112,6 +259,8 @@ def problem_costs(problem: Problem) -> list:
         terms.append(Acceleration(problem.accel_weight))
     if problem.time_weight > 0:
         terms.append(Duration(problem.time_weight))
+    if problem.posture is not None and problem.posture_weight > 0:
+        terms.append(Posture(problem.posture_weight, problem.posture))
     return terms
 
 
@@ -165,24 +314,49 @@ def preconditioner(nlp: NLP, smp: Samples, weights: np.ndarray, scale: float) ->
     return P
 
 
-def _stacked(constraints: list[SampleBounds], active: list[np.ndarray], nlp: NLP):
+def _rows(c: PathConstraint, smp: Samples, mask: np.ndarray, backoff: np.ndarray) -> np.ndarray:
+    """Solver rows of one constraint: its active margins less the columns' back-off."""
+    m = c.margins(smp, mask).reshape(-1, int(mask.sum()))
+    return (m - backoff[mask]).ravel()
+
+
+def _stacked(
+    constraints: list[PathConstraint], active: list[np.ndarray], backoff: list[np.ndarray], nlp: NLP
+):
     """Margins g(x) >= 0 of the active columns of every constraint, and their Jacobian."""
-    pairs = [(c, a) for c, a in zip(constraints, active, strict=False) if a.any()]
-    dynamics = _dynamics([c for c, _ in pairs])
+    pairs = [(c, a, b) for c, a, b in zip(constraints, active, backoff, strict=True) if a.any()]
+    dynamics = _dynamics([c for c, _, _ in pairs])
 
     def fun(x: np.ndarray) -> np.ndarray:
         smp = nlp.evaluate(x, grid="constraints", dynamics=dynamics)
-        return np.concatenate([c.margins(smp, a) for c, a in pairs])
+        return np.concatenate([_rows(c, smp, a, b) for c, a, b in pairs])
 
     def jac(x: np.ndarray) -> np.ndarray:
         smp = nlp.evaluate(x, grid="constraints", dynamics=dynamics)
-        return np.vstack([c.jacobian(smp, a) for c, a in pairs])
+        return np.vstack([c.jacobian(smp, a) for c, a, _ in pairs])
 
     return (fun, jac) if pairs else (None, None)
 
 
-def _gradient(nlp, objective, constraints, active, guess, method, maxiter, tol, P) -> OptimizeResult:
-    fun, jac = _stacked(constraints, active, nlp)
+def _stacked_equalities(equalities: list, nlp: NLP):
+    """Residuals r(x) = 0 of every equality constraint (on the events grid), and their Jacobian."""
+
+    def fun(x: np.ndarray) -> np.ndarray:
+        smp = nlp.evaluate(x, grid="events", dynamics=False)
+        return np.concatenate([e.residuals(smp) for e in equalities])
+
+    def jac(x: np.ndarray) -> np.ndarray:
+        smp = nlp.evaluate(x, grid="events", dynamics=False)
+        return np.vstack([e.jacobian(smp) for e in equalities])
+
+    return (fun, jac) if equalities else (None, None)
+
+
+def _gradient(
+    nlp, objective, constraints, equalities, active, backoff, guess, method, maxiter, tol, P
+) -> OptimizeResult:
+    fun, jac = _stacked(constraints, active, backoff, nlp)
+    efun, ejac = _stacked_equalities(equalities, nlp)
 
     def f_u(u):
         value, grad = objective.fun_and_grad(guess + P @ u)
@@ -196,6 +370,9 @@ def _gradient(nlp, objective, constraints, active, guess, method, maxiter, tol, 
     if method == "slsqp":
         cons = [{"type": "ineq", "fun": lambda u: fun(guess + P @ u),
                  "jac": lambda u: jac(guess + P @ u) @ P}] if fun else []  # fmt: skip
+        if efun:
+            cons.append({"type": "eq", "fun": lambda u: efun(guess + P @ u),
+                         "jac": lambda u: ejac(guess + P @ u) @ P})  # fmt: skip
         res = minimize(
             f_u, u0, jac=True, method="SLSQP", bounds=bounds, constraints=cons,
             options={"maxiter": maxiter or 500, "ftol": tol or 1e-12},
@@ -206,6 +383,9 @@ def _gradient(nlp, objective, constraints, active, guess, method, maxiter, tol, 
                                  jac=lambda u: jac(guess + P @ u) @ P)]
             if fun else []
         )  # fmt: skip
+        if efun:
+            cons.append(NonlinearConstraint(lambda u: efun(guess + P @ u), 0.0, 0.0,
+                                            jac=lambda u: ejac(guess + P @ u) @ P))  # fmt: skip
         lb = [-np.inf if b[0] is None else b[0] for b in bounds]
         ub = [np.inf if b[1] is None else b[1] for b in bounds]
         res = minimize(
@@ -216,15 +396,24 @@ def _gradient(nlp, objective, constraints, active, guess, method, maxiter, tol, 
     return res
 
 
-def _nelder_mead(nlp, objective, constraints, active, guess, maxiter, tol) -> OptimizeResult:
+def _nelder_mead(
+    nlp, objective, constraints, equalities, active, backoff, guess, maxiter, tol
+) -> OptimizeResult:
     dynamics = _dynamics(constraints)
 
     def penalised(x: np.ndarray) -> float:
         value = objective.value(nlp.evaluate(x, derivatives=False)) * objective.scale
         smp = nlp.evaluate(x, derivatives=False, grid="constraints", dynamics=dynamics)
-        for c, a in zip(constraints, active, strict=False):
-            violation = np.minimum(c.margins(smp, a), 0.0)
+        for c, a, b in zip(constraints, active, backoff, strict=True):
+            if not a.any():
+                continue
+            violation = np.minimum(_rows(c, smp, a, b), 0.0)
             value += PENALTY_WEIGHT * float(violation @ violation)
+        if equalities:
+            events = nlp.evaluate(x, derivatives=False, grid="events", dynamics=False)
+            for e in equalities:
+                r = e.residuals(events)
+                value += PENALTY_WEIGHT * float(r @ r)
         return value
 
     limit = maxiter or 20000
@@ -243,22 +432,29 @@ def _solver_status(method: str, res: OptimizeResult) -> str:
     return {0: "success", 1: "max_iterations", 2: "max_iterations"}.get(res.status, "failed")
 
 
-def _result(problem, nlp, terms, constraints, res, method, initial_cost, elapsed) -> Result:
+def _result(problem, nlp, terms, constraints, equalities, res, method, initial_cost, elapsed) -> Result:
     x = np.asarray(res.x, dtype=float)
     smp = nlp.evaluate(x, derivatives=False)
     dense = nlp.evaluate(x, derivatives=False, grid="dense", dynamics=True)
     cost_terms = {t.name: t.value(nlp, smp) for t in terms}
     margins = {c.name: c.worst(dense) for c in constraints}
+    extra: dict = {"constraint_points_added": int(nlp.extra_s.size)}
+    if equalities:
+        events = nlp.evaluate(x, derivatives=False, grid="events", dynamics=False)
+        for e in equalities:  # an equality's margin is minus its largest error [m] or [rad]
+            margins[e.name] = -float(e.errors(events).max())
     status = _solver_status(method, res)
     message = str(res.message)
-    violated = [c for c in constraints if margins[c.name] < -c.tolerance]
-    detail = "; ".join(
-        f"{c.name} violated by {-margins[c.name]:.3g} on the dense check grid" for c in violated
-    )
+    violated = _violations(nlp, x, constraints, equalities)
+    detail = "; ".join(text for _, text in violated)
     if violated and status == "success":
-        status, message = "constraint_violated", detail
+        status, message = "constraint_violated", f"{detail} (on the dense check grid)"
     elif violated:
-        message = f"{message}; {detail}"
+        status = "infeasible"
+        message = getattr(res, "diagnosis", None) or f"{detail} (solver stopped: {message})"
+    elif status == "infeasible":  # the solver gave up, yet its last point meets every constraint
+        status = "failed"
+    extra.update(_extra(problem, nlp, constraints, margins))
     return Result(
         robot=problem.robot.source or problem.robot.name,
         joints=problem.robot.joints,
@@ -280,5 +476,25 @@ def _result(problem, nlp, terms, constraints, res, method, initial_cost, elapsed
         tau=smp.tau,
         cost_terms=cost_terms,
         margins=margins,
-        extra={"constraint_points_added": int(nlp.extra_s.size)},
+        extra=extra,
     )
+
+
+def _extra(problem: Problem, nlp: NLP, constraints: list, margins: dict) -> dict:
+    """What the replay/plot tools and the user need besides the trajectory (see planner.io)."""
+    extra: dict = {}
+    if nlp.problem.samples != problem.samples:
+        extra["samples"] = nlp.problem.samples
+    if problem.obstacles:
+        extra["obstacles"] = [o.to_dict() for o in problem.obstacles]
+        extra["clearance"] = problem.clearance
+    scenes = [c.scene for c in constraints if hasattr(c, "scene")]
+    if scenes:
+        extra["collision_geometry"] = scenes[0].geometry_source
+    if problem.goal is not None:
+        extra["frame"] = problem.goal.frame
+        extra["goal"] = problem.goal.to_dict()
+        ik = nlp.final_configuration_guess()
+        extra["ik"] = {"converged": ik.converged, "position_error_m": ik.position_error,
+                       "orientation_error_rad": ik.orientation_error, "q": ik.q}  # fmt: skip
+    return extra
