@@ -88,6 +88,7 @@ def problem_from_args(args: argparse.Namespace):
         robot,
         values("q0"),
         values("qf"),
+        **constraint_options(args, scale),
         qd0=values("qd0"),
         qdf=values("qdf"),
         qdd0=values("qdd0"),
@@ -99,7 +100,8 @@ def problem_from_args(args: argparse.Namespace):
         state_box=getattr(args, "state_box", False),
         position_limits=not getattr(args, "no_position_limits", False),
         weights=parse_values(getattr(args, "weights", None), "--weights"),
-        **constraint_options(args, scale),
+        accel_weight=getattr(args, "accel_weight", 0.0),
+        time_weight=getattr(args, "time_weight", 0.0),
     )
 
 
@@ -140,12 +142,6 @@ def add_constraint_arguments(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--via-position", action="append", metavar="T:X,Y,Z", help="repeatable: frame position at T"
-    )
-    g.add_argument(
-        "--accel-weight", type=float, metavar="W", help="acceleration regulariser weight (default 0)"
-    )
-    g.add_argument(
-        "--resample", type=int, default=0, metavar="R", help="re-solve with doubled samples up to R times"
     )
 
 
@@ -241,8 +237,6 @@ def constraint_options(args: argparse.Namespace, scale: float = 1.0) -> dict:
         vias.append(ViaPoint(t, target=FrameTarget(frame, p)))
     if vias:
         out["via_points"] = vias
-    if getattr(args, "accel_weight", None) is not None:
-        out["accel_weight"] = args.accel_weight
     return out
 
 
@@ -274,7 +268,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from planner.solve import solve
 
     problem = problem_from_args(args)
-    result = solve(problem, method=args.method, maxiter=args.maxiter, resample=getattr(args, "resample", 0))
+    result = solve(problem, method=args.method, maxiter=args.maxiter)
     accepted = result.success or args.accept_unconverged
     if args.out and accepted:
         result.save(args.out)
@@ -307,10 +301,12 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     plan = sub.add_parser("plan", help="plan an optimal point-to-point trajectory")
     add_motion_arguments(plan)
+    add_constraint_arguments(plan)
     plan.add_argument("--state-box", action="store_true", help="keep each joint between its q0 and qf")
     plan.add_argument("--no-position-limits", action="store_true", help="ignore URDF position limits")
     plan.add_argument("--weights", nargs="+", metavar="W", help="per-joint effort weights")
-    add_constraint_arguments(plan)
+    plan.add_argument("--accel-weight", type=float, default=0.0, help="weight of int |qdd|^2 dt (default 0)")
+    plan.add_argument("--time-weight", type=float, default=0.0, help="cost per second of motion (default 0)")
     plan.add_argument("--method", default="slsqp", choices=METHODS, help="solver (default slsqp)")
     plan.add_argument("--maxiter", type=int, help="solver iteration limit")
     plan.add_argument("--out", help="write the JSON trajectory file here")

@@ -197,21 +197,24 @@ class CollisionScene:
         return f"links {objs[first].name} and {objs[second].name}"
 
     def distances(
-        self, q: np.ndarray, pairs: np.ndarray, derivatives: bool = False
+        self, q: np.ndarray, pairs: np.ndarray, derivatives: bool = False, mask: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray | None]:
         """Signed distances (N, P) [m] of the pair indices ``pairs`` at joint values q (N, n).
 
-        With ``derivatives`` also dd/dq (N, P, n) [m/rad].
+        With ``derivatives`` also dd/dq (N, P, n) [m/rad]. With ``mask`` (N, P) only
+        those entries are computed (the others are nan, their gradients 0), and
+        samples without any entry skip forward kinematics.
         """
         pairs = np.asarray(pairs, dtype=int)
-        key = (q.tobytes(), pairs.tobytes(), derivatives)
+        mask = np.ones((q.shape[0], pairs.size), dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
+        key = (q.tobytes(), pairs.tobytes() + np.packbits(mask).tobytes(), derivatives)
         if self._cache is not None and self._cache[:3] == key:
             return self._cache[3]
         model, data = self.model, self.data
         gm, gd = self.geometry_model, self.geometry_data
         config = self.robot.configuration(q)
         N, P, n = q.shape[0], pairs.size, self.model.nv
-        dist = np.empty((N, P))
+        dist = np.full((N, P), np.nan)
         firsts = np.array([self.pairs[k][0] for k in pairs], dtype=int)
         seconds = np.array([self.pairs[k][1] for k in pairs], dtype=int)
         moving_second = self.supports[seconds].any(axis=1)  # self-collision pairs
@@ -219,14 +222,19 @@ class CollisionScene:
             normals, p1, p2 = np.zeros((N, P, 3)), np.zeros((N, P, 3)), np.zeros((N, P, 3))
             jac = np.empty((N, 6, n))
         for j in range(N):
+            wanted = np.flatnonzero(mask[j])
+            if wanted.size == 0:
+                if derivatives:
+                    jac[j] = 0.0
+                continue
             if derivatives:
                 pin.computeJointJacobians(model, data, config[j])
                 jac[j] = data.J  # world-frame joint Jacobians (6, nv), every joint's column
             else:
                 pin.forwardKinematics(model, data, config[j])
             pin.updateGeometryPlacements(model, data, gm, gd)
-            for c, k in enumerate(pairs):
-                res = pin.computeDistance(gm, gd, int(k))
+            for c in wanted:
+                res = pin.computeDistance(gm, gd, int(pairs[c]))
                 dist[j, c] = res.min_distance
                 if derivatives:
                     normals[j, c] = res.normal
@@ -285,22 +293,25 @@ class DistanceConstraint(PathConstraint):
         return self.scene.distances(q, self.pairs)[0] - self.clearance
 
     def margins(self, smp: Samples, active: np.ndarray | None = None) -> np.ndarray:
-        """Solver rows: only the active pairs are evaluated."""
-        pairs = self.pairs if active is None else self.pairs[active]
+        """Solver rows: only the ``active`` (sample, pair) entries are evaluated."""
         q = smp.q[self._rows(smp, True)]
-        return (self.scene.distances(q, pairs, derivatives=True)[0] - self.clearance).ravel()
+        dist, _ = self.scene.distances(q, self.pairs, derivatives=True, mask=active)
+        m = dist - self.clearance
+        return m.ravel() if active is None else m[active]
 
     def jacobian(self, smp: Samples, active: np.ndarray | None = None) -> np.ndarray:
         """d margins / dx (rows, nx): distance gradients chained with dq/dx."""
-        pairs = self.pairs if active is None else self.pairs[active]
         rows = self._rows(smp, True)
-        _, grad = self.scene.distances(smp.q[rows], pairs, derivatives=True)
+        _, grad = self.scene.distances(smp.q[rows], self.pairs, derivatives=True, mask=active)
+        if active is not None:
+            j, p = np.nonzero(active)
+            return np.einsum("kn,knx->kx", grad[j, p], smp.jacobian("q")[rows][j])
         jac = np.einsum("jpn,jnx->jpx", grad, smp.jacobian("q")[rows])
         return jac.reshape(-1, jac.shape[2])
 
     def screen(self, smp: Samples) -> np.ndarray:
-        """Pairs closer than clearance + SCREEN_DISTANCE_M anywhere on ``smp``."""
-        return self.worst_columns(smp) < SCREEN_DISTANCE_M
+        """(sample, pair) entries closer than clearance + SCREEN_DISTANCE_M on the solver rows."""
+        return self.margin_matrix(smp, solver=True) < SCREEN_DISTANCE_M
 
     def column_label(self, column: int) -> str:
         """The two bodies of the pair."""

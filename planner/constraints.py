@@ -6,10 +6,11 @@ violation. The same code computes margins on the solver's samples and on the den
 check grid, so the check reads the closed form between samples, not the solver's
 view of it.
 
-Each constraint has columns (a joint and side of a bound, a pair of bodies); the
-solver may screen out columns far from active (``active`` masks) to keep the NLP
-small; the dense check always reads all of them. :class:`PathConstraint` holds what
-every kind shares (worst margins, dense-grid exchange points, messages).
+Each constraint has columns (a joint and side of a bound, a pair of bodies) and each
+sample a row; the solver may screen out entries far from active (``active`` masks,
+(rows, columns)) to keep the NLP small; the dense check always reads them all.
+:class:`PathConstraint` holds what every kind shares (worst margins, dense-grid
+exchange points, messages).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import numpy as np
 from planner.nlp import Samples
 from planner.problem import Problem
 
-SCREEN_FRACTION = 0.25  # a column joins the NLP once its margin is below this share of its span
+SCREEN_FRACTION = 0.1  # a row joins the NLP once its margin is below this share of the span
 
 UNITS = {"q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "qddd": "rad/s^3", "tau": "N m"}
 
@@ -60,16 +61,21 @@ class PathConstraint:
         raise NotImplementedError
 
     def margins(self, smp: Samples, active: np.ndarray | None = None) -> np.ndarray:
-        """Solver rows: margins at the used samples of the active columns, flattened."""
+        """Solver rows: margins at the used samples, of the ``active`` (row, column) entries."""
         m = self.margin_matrix(smp, solver=True)
-        return (m if active is None else m[:, active]).ravel()
+        return m.ravel() if active is None else m[active]
 
     def jacobian(self, smp: Samples, active: np.ndarray | None = None) -> np.ndarray:
         """d margins / dx, (rows, nx), in the order of :meth:`margins`."""
         raise NotImplementedError
 
     def screen(self, smp: Samples) -> np.ndarray:
-        """Columns (bool mask) worth giving the solver at the trajectory ``smp`` samples."""
+        """Solver entries (rows, columns) worth keeping at the trajectory ``smp`` samples.
+
+        SLSQP's cost grows fast with the number of inequality rows, and rows far from
+        their bound cannot become active within a round; any row the screen leaves
+        out is still checked on the dense grid and joins the next round if violated.
+        """
         raise NotImplementedError
 
     def column_scale(self) -> np.ndarray:
@@ -86,11 +92,12 @@ class PathConstraint:
         m = self.margin_matrix(smp)
         return float(m.min()) if m.size else np.inf
 
-    def violation_points(self, smp: Samples) -> np.ndarray:
-        """Normalised times of the local worst violations beyond ``tolerance``.
+    def violation_points(self, smp: Samples, window: float = 0.0) -> np.ndarray:
+        """Normalised times around the local worst violations beyond ``tolerance``.
 
-        Used on the dense grid to add constraint points where the solver's samples
-        missed a violation (an exchange method for the semi-infinite constraint).
+        Used on the dense grid: every grid point within ``window`` of a local worst
+        violation becomes a constraint point (an exchange method for the
+        semi-infinite constraint), so the next solve certifies that stretch.
         """
         m = self.margin_matrix(smp)
         if m.size == 0:
@@ -98,7 +105,11 @@ class PathConstraint:
         pad = np.full((1, m.shape[1]), np.inf)
         padded = np.vstack([pad, m, pad])
         local_min = (m <= padded[:-2]) & (m <= padded[2:]) & (m < -self.tolerance)
-        return np.unique(smp.s[np.nonzero(local_min)[0]])
+        worst = np.unique(smp.s[np.nonzero(local_min)[0]])
+        if worst.size == 0:
+            return worst
+        near = np.abs(smp.s[:, None] - worst[None, :]).min(axis=1) <= window + 1e-12
+        return smp.s[near]
 
     def column_label(self, column: int) -> str:
         """Where column ``column`` is, for messages (a joint, a pair of bodies)."""
@@ -164,18 +175,16 @@ class SampleBounds(PathConstraint):
         jac = smp.jacobian(self.quantity)[self._rows(smp, True)]
         lo, hi = np.isfinite(self.lower), np.isfinite(self.upper)
         full = np.concatenate([jac[:, lo], -jac[:, hi]], axis=1)  # (N, columns, nx)
-        if active is not None:
-            full = full[:, active]
-        return full.reshape(-1, jac.shape[2])
+        return full.reshape(-1, jac.shape[2]) if active is None else full[active]
 
     def screen(self, smp: Samples) -> np.ndarray:
-        """Columns worth giving the solver: worst margin below a quarter of their span."""
+        """Solver rows worth keeping, (rows, columns) mask: margin below a share of the span."""
         lo, hi = np.isfinite(self.lower), np.isfinite(self.upper)
         span = np.where(lo & hi, self.upper - self.lower, np.nan)
         one_sided = np.maximum(np.abs(np.where(lo, self.lower, self.upper)), 1.0)
-        span = np.where(np.isnan(span), one_sided, span)
+        span = np.where(np.isnan(span) | (span <= 0), one_sided, span)
         distance = SCREEN_FRACTION * np.concatenate([span[lo], span[hi]])
-        return self.worst_columns(smp) < distance
+        return self.margin_matrix(smp, solver=True) < distance[None, :]
 
     def column_scale(self) -> np.ndarray:
         """Size of each bound (at least 1e-3), lower bounds first like the columns."""

@@ -32,6 +32,19 @@ def _point(value: object, what: str, size: int = 3) -> np.ndarray:
     return arr
 
 
+class _Shape:
+    """Equality and hashing by the JSON dict (the fields are numpy arrays)."""
+
+    def to_dict(self) -> dict:  # pragma: no cover - every shape overrides it
+        raise NotImplementedError
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, _Shape) and self.to_dict() == other.to_dict()
+
+    def __hash__(self) -> int:
+        return hash(repr(self.to_dict()))
+
+
 def _length(value: object, what: str) -> float:
     try:
         v = float(value)  # type: ignore[arg-type]
@@ -42,8 +55,8 @@ def _length(value: object, what: str) -> float:
     return v
 
 
-@dataclass(frozen=True)
-class Sphere:
+@dataclass(frozen=True, eq=False)
+class Sphere(_Shape):
     """Ball of ``radius`` [m] about ``center`` [m]."""
 
     center: np.ndarray
@@ -74,8 +87,8 @@ class Sphere:
         return f"sphere r={self.radius:g} at ({', '.join(f'{v:g}' for v in self.center)})"
 
 
-@dataclass(frozen=True)
-class Box:
+@dataclass(frozen=True, eq=False)
+class Box(_Shape):
     """Box of full edge lengths ``size`` [m] centred at ``center`` [m], turned by ``rpy`` [rad]."""
 
     center: np.ndarray
@@ -116,8 +129,8 @@ class Box:
         return f"box {'x'.join(f'{v:g}' for v in self.size)} at ({', '.join(f'{v:g}' for v in self.center)})"
 
 
-@dataclass(frozen=True)
-class Capsule:
+@dataclass(frozen=True, eq=False)
+class Capsule(_Shape):
     """Segment ``a``-``b`` [m] swept by a ball of ``radius`` [m]."""
 
     a: np.ndarray
@@ -161,7 +174,7 @@ Obstacle = Sphere | Box | Capsule
 
 def obstacle_from_dict(doc: object) -> Obstacle:
     """An obstacle from the shared dict schema (see the module docstring)."""
-    if isinstance(doc, (Sphere, Box, Capsule)):
+    if isinstance(doc, _Shape):
         return doc
     if not isinstance(doc, dict) or doc.get("type") not in OBSTACLE_TYPES:
         raise InvalidInputError(

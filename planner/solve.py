@@ -21,7 +21,7 @@ import time
 from dataclasses import replace
 
 import numpy as np
-from scipy.optimize import Bounds, NonlinearConstraint, OptimizeResult, minimize
+from scipy.optimize import Bounds, NonlinearConstraint, OptimizeResult, least_squares, minimize
 
 from planner.constraints import PathConstraint, problem_constraints
 from planner.costs import Acceleration, Duration, Effort, Posture
@@ -33,7 +33,6 @@ from planner.result import Result
 
 METHODS = ("slsqp", "trust-constr", "nelder-mead")
 PENALTY_WEIGHT = 1e4  # Nelder-Mead: weight of squared violations, cost scaled to 1 at the guess
-BACKOFF_FRACTION = 1e-3  # overshoots below this share of a column's scale are tightened away
 
 
 def solve(
@@ -79,6 +78,25 @@ def solve(
     initial = nlp.evaluate(guess)
     initial_cost = sum(t.value(nlp, initial) for t in terms)
     scale = 1.0 / initial_cost if initial_cost > 1e-12 else 1.0
+    unmet = None
+    if nlp.free_qf and not nlp.final_configuration_guess().converged:
+        unmet = _unmet_equalities(nlp, equalities, guess)  # IK failed: is the goal reachable at all?
+    if unmet is not None:
+        res, nit, nfev = unmet, unmet.nit, unmet.nfev
+    else:
+        res, nlp, nit, nfev = _solve_certified(
+            nlp, terms, constraints, equalities, guess, method, maxiter, tol, refine, resample, scale
+        )
+    res.nit, res.nfev = nit, nfev
+    elapsed = time.perf_counter() - start
+    return _result(problem, nlp, terms, constraints, equalities, res, method, initial_cost, elapsed)
+
+
+def _solve_certified(
+    nlp, terms, constraints, equalities, guess, method, maxiter, tol, refine, resample, scale
+):
+    """Refined solves (doubling the samples up to ``resample`` times), then phase 1 if they fail."""
+    problem = nlp.problem
     nit = nfev = 0
     x = guess
     for round_ in range(int(resample) + 1):
@@ -91,68 +109,88 @@ def solve(
         if _solver_status(method, res) != "success" or not _violations(nlp, x, constraints, equalities):
             break
     failed = method != "nelder-mead" and _solver_status(method, res) != "success"
-    if failed and constraints and _violations(nlp, x, constraints, equalities):
-        # Phase 1: is there a feasible trajectory at all? Minimise the worst violation.
-        least = _least_violation(nlp, constraints, equalities, guess, maxiter, scale)
-        nit, nfev = nit + least.nit, nfev + least.nfev
-        if _violations(nlp, least.x, constraints, equalities):
-            res = least  # infeasible: report the least-violating trajectory and its violations
-            res.diagnosis, counts = _diagnose(nlp, constraints, equalities, least.x, guess, maxiter, scale)
-            nit, nfev = nit + counts[0], nfev + counts[1]
-        else:  # feasible after all: phase 2 from the feasible point
-            objective = _Objective(nlp, terms, scale)
-            res, nlp, counts = _refined(
-                nlp, objective, constraints, equalities, least.x, method, maxiter, tol, refine
-            )
-            nit, nfev = nit + counts[0], nfev + counts[1]
-    res.nit, res.nfev = nit, nfev
-    elapsed = time.perf_counter() - start
-    return _result(problem, nlp, terms, constraints, equalities, res, method, initial_cost, elapsed)
+    if not (failed and _violations(nlp, x, constraints, equalities)):
+        return res, nlp, nit, nfev
+    unmet = _unmet_equalities(nlp, equalities, guess)
+    if unmet is not None:
+        return unmet, nlp, nit + unmet.nit, nfev + unmet.nfev
+    if not constraints:
+        return res, nlp, nit, nfev
+    # Phase 1: is there a feasible trajectory at all? Minimise the worst violation.
+    least = _least_violation(nlp, constraints, equalities, guess, maxiter, scale)
+    nit, nfev = nit + least.nit, nfev + least.nfev
+    if _violations(nlp, least.x, constraints, equalities):
+        least.diagnosis, counts = _diagnose(nlp, constraints, equalities, least.x, guess, maxiter, scale)
+        return least, nlp, nit + counts[0], nfev + counts[1]
+    objective = _Objective(nlp, terms, scale)  # feasible after all: phase 2 from the feasible point
+    res, nlp, counts = _refined(
+        nlp, objective, constraints, equalities, least.x, method, maxiter, tol, refine
+    )
+    return res, nlp, nit + counts[0], nfev + counts[1]
+
+
+def _unmet_equalities(nlp: NLP, equalities: list, x0: np.ndarray) -> OptimizeResult | None:
+    """None if the equality constraints alone can be met; else their least-squares point, as a failure.
+
+    An unreachable goal makes every constrained search wander; a least-squares fit of
+    the equalities alone (no limits, no cost) tells at once, and by how much.
+    """
+    if not equalities:
+        return None
+    fun, jac = _stacked_equalities(equalities, nlp)
+    fit = least_squares(fun, x0, jac=jac, method="trf", xtol=1e-12, ftol=1e-12, gtol=1e-12, max_nfev=200)
+    events = nlp.evaluate(fit.x, derivatives=False, grid="events", dynamics=False)
+    unmet = [e for e in equalities if e.errors(events).max() > e.tolerance]
+    if not unmet:
+        return None
+    text = "; ".join(e.describe(events) for e in unmet)
+    names = ", ".join(e.name for e in unmet)
+    return OptimizeResult(
+        x=fit.x, status=4, nit=int(fit.nfev), nfev=int(fit.nfev), success=False,
+        message="the equality constraints cannot be met even without limits or cost",
+        diagnosis=f"{text} (the closest any trajectory gets: {names} cannot be met)",
+    )  # fmt: skip
 
 
 def _refined(nlp, objective, constraints, equalities, x, method, maxiter, tol, refine):
-    """Solve, check on the dense grid, add the points (and columns) that fail, repeat."""
+    """Solve, check on the dense grid, add the points around what fails, repeat.
+
+    Each round screens the solver rows at its starting point (rows near their bound
+    only, see ``screen``, plus every row of a column violated in an earlier round);
+    after it, the dense check reads every row, and the grid points within one sample
+    interval of each local worst violation join the constraint points for the next
+    round.
+    """
     problem = nlp.problem
     dynamics = _dynamics(constraints)
-    P = preconditioner(nlp, nlp.evaluate(x), problem.weights, objective.scale)
-    dense = nlp.evaluate(x, derivatives=False, grid="dense", dynamics=dynamics)
-    active = [c.screen(dense) for c in constraints]
-    backoff = [np.zeros(c.columns) for c in constraints]
     nit = nfev = 0
-    start = x
+    sticky = [np.zeros(c.columns, dtype=bool) for c in constraints]  # columns once violated
     for _ in range(refine + 1):
         objective.nlp = nlp
+        P = preconditioner(nlp, nlp.evaluate(x), problem.weights, objective.scale)
+        rows = nlp.evaluate(x, derivatives=False, grid="constraints", dynamics=dynamics)
+        active = [c.screen(rows) | k[None, :] for c, k in zip(constraints, sticky, strict=True)]
         if method == "nelder-mead":
-            res = _nelder_mead(nlp, objective, constraints, equalities, active, backoff, x, maxiter, tol)
+            res = _nelder_mead(nlp, objective, constraints, equalities, active, x, maxiter, tol)
         else:
-            res = _gradient(
-                nlp, objective, constraints, equalities, active, backoff, x, method, maxiter, tol, P
-            )
+            res = _gradient(nlp, objective, constraints, equalities, active, x, method, maxiter, tol, P)
         nit += int(getattr(res, "nit", 0) or 0)
         nfev += int(getattr(res, "nfev", 0) or 0)
         x = np.asarray(res.x, dtype=float)
         if _solver_status(method, res) != "success":
             break
         dense = nlp.evaluate(x, derivatives=False, grid="dense", dynamics=dynamics)
-        changed = False
-        for i, c in enumerate(constraints):
-            worst = c.worst_columns(dense)
-            violated = worst < -c.tolerance
-            changed |= bool(np.any(violated & ~active[i]))
-            active[i] = active[i] | violated | c.screen(dense)
-            # A small overshoot between samples that survived the added points: tighten
-            # that column's rows by twice the overshoot (capped), so the next round clears it.
-            small = violated & (-worst < BACKOFF_FRACTION * c.column_scale())
-            backoff[i][small] = np.maximum(backoff[i][small], -2.0 * worst[small])
-        found = [c.violation_points(dense) for c in constraints]
-        points = np.setdiff1d(np.concatenate(found), nlp.extra_s) if found else np.empty(0)
-        if points.size == 0 and not changed:
+        if all(c.worst(dense) >= -c.tolerance for c in constraints):
             break
+        # A column violated once keeps all its rows from now on: a degenerate cost (wrists
+        # with no inertia) would otherwise carry the motion past rows screened out anew.
+        for k, c in zip(sticky, constraints, strict=True):
+            k |= c.worst_columns(dense) < -c.tolerance
+        window = 1.0 / (problem.samples - 1)  # one sample interval either side
+        found = [c.violation_points(dense, window) for c in constraints]
+        points = np.setdiff1d(np.concatenate(found), nlp.extra_s)
         if points.size:
             nlp = nlp.with_extra_points(points)
-        if changed:  # a constraint the solver did not see was violated: start again from the guess
-            x = start
-        P = preconditioner(nlp, nlp.evaluate(x), problem.weights, objective.scale)
     return res, nlp, (nit, nfev)
 
 
@@ -165,9 +203,8 @@ def _least_violation(
     of every column (none screened out) and the equalities. v <= 0 at the end means a
     feasible point exists; otherwise the violations left there are the honest measure
     of how far the problem is from feasible. Returned with SLSQP status 4
-    ("incompatible") unless feasible.
+    ("incompatible") unless it passes the dense check.
     """
-    masks = [np.ones(c.columns, dtype=bool) for c in constraints]
     scales = [c.column_scale() for c in constraints]
     dynamics = _dynamics(constraints)
     P = preconditioner(nlp, nlp.evaluate(x0), nlp.problem.weights, scale)
@@ -175,13 +212,11 @@ def _least_violation(
 
     def rows(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         smp = nlp.evaluate(x, grid="constraints", dynamics=dynamics)
-        g = [
-            (c.margins(smp, m).reshape(-1, c.columns) / s).ravel()
-            for c, m, s in zip(constraints, masks, scales)
-        ]
+        # margins() and jacobian() without a mask are (rows, columns) flattened row-major.
+        g = [(c.margins(smp).reshape(-1, c.columns) / s).ravel() for c, s in zip(constraints, scales)]
         J = [
-            (c.jacobian(smp, m).reshape(-1, c.columns, nx) / s[None, :, None]).reshape(-1, nx)
-            for c, m, s in zip(constraints, masks, scales)
+            (c.jacobian(smp).reshape(-1, c.columns, nx) / s[None, :, None]).reshape(-1, nx)
+            for c, s in zip(constraints, scales)
         ]
         return np.concatenate(g), np.vstack(J)
 
@@ -206,7 +241,8 @@ def _least_violation(
         bounds=bounds, constraints=cons, options={"maxiter": maxiter or 500, "ftol": 1e-12},
     )  # fmt: skip
     res.x = x0 + P @ res.x[:-1]
-    res.status = 0 if res.fun <= 0 else 4
+    feasible = not _violations(nlp, res.x, constraints, equalities)
+    res.status = 0 if feasible else 4
     res.message = "no trajectory of this form meets every constraint; this one violates them least"
     return res
 
@@ -314,26 +350,18 @@ def preconditioner(nlp: NLP, smp: Samples, weights: np.ndarray, scale: float) ->
     return P
 
 
-def _rows(c: PathConstraint, smp: Samples, mask: np.ndarray, backoff: np.ndarray) -> np.ndarray:
-    """Solver rows of one constraint: its active margins less the columns' back-off."""
-    m = c.margins(smp, mask).reshape(-1, int(mask.sum()))
-    return (m - backoff[mask]).ravel()
-
-
-def _stacked(
-    constraints: list[PathConstraint], active: list[np.ndarray], backoff: list[np.ndarray], nlp: NLP
-):
-    """Margins g(x) >= 0 of the active columns of every constraint, and their Jacobian."""
-    pairs = [(c, a, b) for c, a, b in zip(constraints, active, backoff, strict=True) if a.any()]
-    dynamics = _dynamics([c for c, _, _ in pairs])
+def _stacked(constraints: list[PathConstraint], active: list[np.ndarray | None], nlp: NLP):
+    """Margins g(x) >= 0 of the active rows of every constraint (None: all), and their Jacobian."""
+    pairs = [(c, a) for c, a in zip(constraints, active, strict=True) if a is None or a.any()]
+    dynamics = _dynamics([c for c, _ in pairs])
 
     def fun(x: np.ndarray) -> np.ndarray:
         smp = nlp.evaluate(x, grid="constraints", dynamics=dynamics)
-        return np.concatenate([_rows(c, smp, a, b) for c, a, b in pairs])
+        return np.concatenate([c.margins(smp, a) for c, a in pairs])
 
     def jac(x: np.ndarray) -> np.ndarray:
         smp = nlp.evaluate(x, grid="constraints", dynamics=dynamics)
-        return np.vstack([c.jacobian(smp, a) for c, a, _ in pairs])
+        return np.vstack([c.jacobian(smp, a) for c, a in pairs])
 
     return (fun, jac) if pairs else (None, None)
 
@@ -353,9 +381,9 @@ def _stacked_equalities(equalities: list, nlp: NLP):
 
 
 def _gradient(
-    nlp, objective, constraints, equalities, active, backoff, guess, method, maxiter, tol, P
+    nlp, objective, constraints, equalities, active, guess, method, maxiter, tol, P
 ) -> OptimizeResult:
-    fun, jac = _stacked(constraints, active, backoff, nlp)
+    fun, jac = _stacked(constraints, active, nlp)
     efun, ejac = _stacked_equalities(equalities, nlp)
 
     def f_u(u):
@@ -396,18 +424,14 @@ def _gradient(
     return res
 
 
-def _nelder_mead(
-    nlp, objective, constraints, equalities, active, backoff, guess, maxiter, tol
-) -> OptimizeResult:
+def _nelder_mead(nlp, objective, constraints, equalities, active, guess, maxiter, tol) -> OptimizeResult:
     dynamics = _dynamics(constraints)
 
     def penalised(x: np.ndarray) -> float:
         value = objective.value(nlp.evaluate(x, derivatives=False)) * objective.scale
         smp = nlp.evaluate(x, derivatives=False, grid="constraints", dynamics=dynamics)
-        for c, a, b in zip(constraints, active, backoff, strict=True):
-            if not a.any():
-                continue
-            violation = np.minimum(_rows(c, smp, a, b), 0.0)
+        for c, a in zip(constraints, active, strict=True):
+            violation = np.minimum(c.margins(smp, a), 0.0)
             value += PENALTY_WEIGHT * float(violation @ violation)
         if equalities:
             events = nlp.evaluate(x, derivatives=False, grid="events", dynamics=False)
