@@ -47,6 +47,11 @@ class PathConstraint:
         return False
 
     @property
+    def screened(self) -> bool:
+        """True when the solver gets only the rows :meth:`screen` keeps; False: every row."""
+        return True
+
+    @property
     def columns(self) -> int:
         """Number of columns."""
         raise NotImplementedError
@@ -152,6 +157,13 @@ class SampleBounds(PathConstraint):
     @property
     def needs_dynamics(self) -> bool:
         """True when the constraint reads torques (RNEA) rather than kinematics only."""
+        return self.quantity == "tau"
+
+    @property
+    def screened(self) -> bool:
+        """Only torque rows are screened: kinematic bounds are affine in x (fixed tf) and cheap,
+        and keeping all their rows stops near-inertialess joints from running wild in a round.
+        """
         return self.quantity == "tau"
 
     @property

@@ -10,9 +10,18 @@ Methods:
     ``"nelder-mead"``: the paper's simplex search, constraints as quadratic penalties;
         derivative-free, for comparison with the paper.
 
-Constraints are enforced at the samples, then checked on a dense grid evaluated from
-the closed form. Where the check finds a violation between samples, those instants
-join the constraint points and the solve resumes (``refine`` rounds at most).
+Inequality constraints (limits, obstacle distances) are enforced at the samples, then
+checked on a dense grid evaluated from the closed form. Where the check finds a
+violation between samples, those instants join the constraint points and the solve
+resumes (``refine`` rounds at most; ``resample`` then doubles the samples). Equality
+constraints (end-effector goal, via points) are SLSQP "eq" constraints at their
+instants. A plan that fails the check is never "success".
+
+When the solver stops at a point that violates a constraint, a phase-1 search
+(minimise the worst scaled violation) decides between "infeasible" (the message names
+the constraint that cannot be met, found by trying each on its own, and by how much)
+and a feasible start for a second solve. An unreachable goal is recognised by a
+least-squares fit of the equalities alone.
 """
 
 from __future__ import annotations
@@ -33,6 +42,7 @@ from planner.result import Result
 
 METHODS = ("slsqp", "trust-constr", "nelder-mead")
 PENALTY_WEIGHT = 1e4  # Nelder-Mead: weight of squared violations, cost scaled to 1 at the guess
+PROXIMAL_WEIGHT = 1e-4  # phase 1: weight of |u|^2/2, keeps the least-violation search near its start
 
 
 def solve(
@@ -122,11 +132,24 @@ def _solve_certified(
     if _violations(nlp, least.x, constraints, equalities):
         least.diagnosis, counts = _diagnose(nlp, constraints, equalities, least.x, guess, maxiter, scale)
         return least, nlp, nit + counts[0], nfev + counts[1]
-    objective = _Objective(nlp, terms, scale)  # feasible after all: phase 2 from the feasible point
-    res, nlp, counts = _refined(
-        nlp, objective, constraints, equalities, least.x, method, maxiter, tol, refine
+    if not np.array_equal(least.x, guess):  # feasible after all: phase 2 from the feasible point
+        objective = _Objective(nlp, terms, scale)
+        res, nlp, counts = _refined(
+            nlp, objective, constraints, equalities, least.x, method, maxiter, tol, refine
+        )
+        nit, nfev = nit + counts[0], nfev + counts[1]
+        if _solver_status(method, res) == "success" or not _violations(nlp, res.x, constraints, equalities):
+            return res, nlp, nit, nfev
+    # The optimiser lost its way from a feasible start (a degenerate cost, e.g. wrists with
+    # almost no inertia: a small accel_weight helps). Return the feasible, unoptimised point.
+    least.status, least.message = (
+        8,
+        (
+            f"the optimiser failed from a feasible start ({res.message}); the trajectory returned "
+            "meets every constraint but is not optimal (a small accel_weight often helps)"
+        ),
     )
-    return res, nlp, nit + counts[0], nfev + counts[1]
+    return least, nlp, nit, nfev
 
 
 def _unmet_equalities(nlp: NLP, equalities: list, x0: np.ndarray) -> OptimizeResult | None:
@@ -155,8 +178,10 @@ def _unmet_equalities(nlp: NLP, equalities: list, x0: np.ndarray) -> OptimizeRes
 def _refined(nlp, objective, constraints, equalities, x, method, maxiter, tol, refine):
     """Solve, check on the dense grid, add the points around what fails, repeat.
 
-    Each round screens the solver rows at its starting point (rows near their bound
-    only, see ``screen``, plus every row of a column violated in an earlier round);
+    Each round screens the solver rows of torque and distance constraints at its
+    starting point (rows near their bound only, see ``screen``, plus every row of a
+    column violated in an earlier round); kinematic limits keep every row (cheap,
+    and they stop a degenerate cost from carrying the motion far in one round);
     after it, the dense check reads every row, and the grid points within one sample
     interval of each local worst violation join the constraint points for the next
     round.
@@ -165,11 +190,15 @@ def _refined(nlp, objective, constraints, equalities, x, method, maxiter, tol, r
     dynamics = _dynamics(constraints)
     nit = nfev = 0
     sticky = [np.zeros(c.columns, dtype=bool) for c in constraints]  # columns once violated
-    for _ in range(refine + 1):
+    start = x
+    for round_ in range(refine + 1):
         objective.nlp = nlp
         P = preconditioner(nlp, nlp.evaluate(x), problem.weights, objective.scale)
         rows = nlp.evaluate(x, derivatives=False, grid="constraints", dynamics=dynamics)
-        active = [c.screen(rows) | k[None, :] for c, k in zip(constraints, sticky, strict=True)]
+        active = [
+            c.screen(rows) | k[None, :] if c.screened else None  # None: every row
+            for c, k in zip(constraints, sticky, strict=True)
+        ]
         if method == "nelder-mead":
             res = _nelder_mead(nlp, objective, constraints, equalities, active, x, maxiter, tol)
         else:
@@ -180,17 +209,29 @@ def _refined(nlp, objective, constraints, equalities, x, method, maxiter, tol, r
         if _solver_status(method, res) != "success":
             break
         dense = nlp.evaluate(x, derivatives=False, grid="dense", dynamics=dynamics)
-        if all(c.worst(dense) >= -c.tolerance for c in constraints):
-            break
+        if round_ == refine or all(c.worst(dense) >= -c.tolerance for c in constraints):
+            break  # certified, or no round left to use new points in
         # A column violated once keeps all its rows from now on: a degenerate cost (wrists
         # with no inertia) would otherwise carry the motion past rows screened out anew.
-        for k, c in zip(sticky, constraints, strict=True):
-            k |= c.worst_columns(dense) < -c.tolerance
+        # If the round violated a column the solver never saw, its end point may be far
+        # off (wild wrists) and a bad start for SLSQP: the next round starts where this
+        # one did, with that column in (the round's end point is not returned then:
+        # when rounds run out, ``res.x`` may still be the discarded one, and the dense
+        # check reports it).
+        unseen = False
+        for k, c, a in zip(sticky, constraints, active, strict=True):
+            violated = c.worst_columns(dense) < -c.tolerance
+            unseen |= a is not None and bool(np.any(violated & ~a.any(axis=0)))
+            k |= violated
+        if unseen:  # discard the round: its point, and the points its violations would add
+            x = start
+            continue
         window = 1.0 / (problem.samples - 1)  # one sample interval either side
         found = [c.violation_points(dense, window) for c in constraints]
         points = np.setdiff1d(np.concatenate(found), nlp.extra_s)
         if points.size:
             nlp = nlp.with_extra_points(points)
+        start = x
     return res, nlp, (nit, nfev)
 
 
@@ -199,8 +240,9 @@ def _least_violation(
 ) -> OptimizeResult:
     """The trajectory minimising the worst scaled violation v of every constraint row, by SLSQP.
 
-    Variables (x, v): minimise v subject to g_k(x) / scale_k + v >= 0 for every row
-    of every column (none screened out) and the equalities. v <= 0 at the end means a
+    Variables (x, v): minimise v (plus a small proximal term on the whitened step)
+    subject to g_k(x) / scale_k + v >= 0 for every row of every column (none screened
+    out) and the equalities; a start that passes the dense check is returned as is. v <= 0 at the end means a
     feasible point exists; otherwise the violations left there are the honest measure
     of how far the problem is from feasible. Returned with SLSQP status 4
     ("incompatible") unless it passes the dense check.
@@ -220,6 +262,8 @@ def _least_violation(
         ]
         return np.concatenate(g), np.vstack(J)
 
+    if not _violations(nlp, x0, constraints, equalities):  # the start itself is feasible
+        return OptimizeResult(x=x0, status=0, nit=0, nfev=0, fun=0.0, message="the start is feasible")
     efun, ejac = _stacked_equalities(equalities, nlp)
     g0, _ = rows(x0)
     v0 = max(0.0, -float(g0.min())) if g0.size else 0.0
@@ -236,8 +280,13 @@ def _least_violation(
         if lo is not None or hi is not None:
             shift = lambda b, i=i: None if b is None else (b - x0[i]) / P[i, i]  # noqa: E731
             bounds[i] = (shift(lo), shift(hi))
+
+    def objective(w: np.ndarray) -> tuple[float, np.ndarray]:
+        u = w[:-1]
+        return w[-1] + 0.5 * PROXIMAL_WEIGHT * float(u @ u), np.append(PROXIMAL_WEIGHT * u, 1.0)
+
     res = minimize(
-        lambda w: (w[-1], np.eye(nx + 1)[-1]), np.append(np.zeros(nx), v0), jac=True, method="SLSQP",
+        objective, np.append(np.zeros(nx), v0), jac=True, method="SLSQP",
         bounds=bounds, constraints=cons, options={"maxiter": maxiter or 500, "ftol": 1e-12},
     )  # fmt: skip
     res.x = x0 + P @ res.x[:-1]

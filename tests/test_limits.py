@@ -132,20 +132,21 @@ def test_infeasible_torque_limit_is_named_with_its_excess():
     assert f"{excess:.3g} N m" in res.message
 
 
-def test_dense_check_failure_is_never_success_and_resampling_certifies():
+def test_dense_check_failure_is_never_success_and_refinement_certifies():
     # 7 samples cannot resolve an active velocity limit: without refinement rounds the dense
-    # check must fail the plan, and one round is not enough either; doubling the samples
-    # (each time with one refinement round) until the check passes certifies it.
+    # check must fail the plan (never "success"); doubling the samples shrinks the violation
+    # (O(h^2)) but only the exchange rounds certify it.
     name, q0, qf, kwargs = LIMIT_CASES["velocity_limits"]
     robot = robots.load(name)
     p = Problem(robot, q0, qf, terms=TERMS, samples=7, **kwargs)
-    for coarse in (solve(p, refine=0), solve(p, refine=1)):
-        assert coarse.status == "constraint_violated" and not coarse.success
-        assert coarse.message.startswith("velocity_limits: |qd| exceeds the limit")
-        assert coarse.margins["velocity_limits"] < -1e-6
-    certified = solve(p, refine=1, resample=3)
+    coarse = solve(p, refine=0)
+    assert coarse.status == "constraint_violated" and not coarse.success
+    assert coarse.message.startswith("velocity_limits: |qd| exceeds the limit by up to")
+    finer = solve(p, refine=0, resample=3)
+    assert finer.status == "constraint_violated" and finer.extra["samples"] == 49
+    assert -finer.margins["velocity_limits"] < 0.01 * -coarse.margins["velocity_limits"]
+    certified = solve(p, refine=1)
     assert certified.success, certified.message
-    assert certified.extra["samples"] > 7
     assert certified.margins["velocity_limits"] >= -1e-6
     t = dense_times(certified)
     assert np.all(np.abs(certified.trajectory(t, 1)) <= robot.velocity_limit + 1e-6)

@@ -252,3 +252,39 @@ def test_distance_constraint_names_the_bodies_in_messages(ur5_plans):
         r"obstacles: link \w+ and obstacle 0 \(sphere r=0.06 at .*\) come [\d.e-]+ m closer",
         c.describe(dense),
     )
+
+
+def mesh_pair_distances(robot, result, first: str, second: str, times):
+    """coal distance [m] between two links' URDF collision meshes at each time (independent check)."""
+    model, gmodel = robot.model, robot.collision_model
+    data, gdata = model.createData(), gmodel.createData()
+    a, b = gmodel.getGeometryId(first), gmodel.getGeometryId(second)
+    req, res = coal.DistanceRequest(), coal.DistanceResult()
+    out = []
+    for q in robot.configuration(result.trajectory(times)):
+        pin.updateGeometryPlacements(model, data, gmodel, gdata, q)
+        Ma, Mb = gdata.oMg[a], gdata.oMg[b]
+        res.clear()
+        out.append(
+            coal.distance(
+                gmodel.geometryObjects[a].geometry, coal.Transform3s(Ma.rotation, Ma.translation),
+                gmodel.geometryObjects[b].geometry, coal.Transform3s(Mb.rotation, Mb.translation), req, res,
+            )
+        )  # fmt: skip
+    return np.array(out)
+
+
+def test_self_collision_pair_is_kept_apart():
+    # The ur5 turning about its base swings its wrist through its upper arm (effort-optimal:
+    # the wrist has almost no inertia). accel_weight 0.1 keeps SLSQP's wrist steps tame here.
+    name, q0, qf, kwargs = OBSTACLE_CASE
+    robot = robots.load(name)
+    base = dict(terms=TERMS, samples=SAMPLES, **{**kwargs, "accel_weight": 0.1})
+    free = solve(Problem(robot, q0, qf, **base))
+    kept = solve(Problem(robot, q0, qf, self_collision=[("wrist_3_link", "upper_arm_link")], **base))
+    assert free.success and kept.success, kept.message
+    before = mesh_pair_distances(robot, free, "wrist_3_link_0", "upper_arm_link_0", dense_times(free))
+    after = mesh_pair_distances(robot, kept, "wrist_3_link_0", "upper_arm_link_0", dense_times(kept))
+    assert before.min() < 0.02  # the free plan comes closer than the clearance
+    assert after.min() >= 0.02 - 1e-6  # meshes inside the planner's hulls: at least as far
+    assert -1e-6 <= kept.margins["self_collision"] < 1e-4  # active
