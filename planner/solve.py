@@ -264,7 +264,7 @@ def _least_violation(
 
     if not _violations(nlp, x0, constraints, equalities):  # the start itself is feasible
         return OptimizeResult(x=x0, status=0, nit=0, nfev=0, fun=0.0, message="the start is feasible")
-    efun, ejac = _stacked_equalities(equalities, nlp)
+    efun, ejac = _stacked_equalities(equalities, nlp, x0)
     g0, _ = rows(x0)
     v0 = max(0.0, -float(g0.min())) if g0.size else 0.0
     cons = [
@@ -415,16 +415,32 @@ def _stacked(constraints: list[PathConstraint], active: list[np.ndarray | None],
     return (fun, jac) if pairs else (None, None)
 
 
-def _stacked_equalities(equalities: list, nlp: NLP):
-    """Residuals r(x) = 0 of every equality constraint (on the events grid), and their Jacobian."""
+def _stacked_equalities(equalities: list, nlp: NLP, x_ref: np.ndarray | None = None):
+    """Residuals r(x) = 0 of every equality constraint (on the events grid), and their Jacobian.
+
+    With ``x_ref``, rows that are met there and that no variable moves (zero Jacobian
+    row: the z of a planar arm's tip) are left out, since SLSQP fails on a
+    rank-deficient equality set; the final check still reads every row.
+    """
+    keep = None
+    if equalities and x_ref is not None:
+        smp = nlp.evaluate(x_ref, grid="events", dynamics=False)
+        r = np.concatenate([e.residuals(smp) for e in equalities])
+        J = np.vstack([e.jacobian(smp) for e in equalities])
+        tol = np.concatenate([np.full(e.residuals(smp).size, e.tolerance) for e in equalities])
+        keep = ~((np.abs(J).max(axis=1) < 1e-12) & (np.abs(r) <= tol))
+        if not keep.any():
+            return None, None
 
     def fun(x: np.ndarray) -> np.ndarray:
         smp = nlp.evaluate(x, grid="events", dynamics=False)
-        return np.concatenate([e.residuals(smp) for e in equalities])
+        out = np.concatenate([e.residuals(smp) for e in equalities])
+        return out if keep is None else out[keep]
 
     def jac(x: np.ndarray) -> np.ndarray:
         smp = nlp.evaluate(x, grid="events", dynamics=False)
-        return np.vstack([e.jacobian(smp) for e in equalities])
+        out = np.vstack([e.jacobian(smp) for e in equalities])
+        return out if keep is None else out[keep]
 
     return (fun, jac) if equalities else (None, None)
 
@@ -433,7 +449,7 @@ def _gradient(
     nlp, objective, constraints, equalities, active, guess, method, maxiter, tol, P
 ) -> OptimizeResult:
     fun, jac = _stacked(constraints, active, nlp)
-    efun, ejac = _stacked_equalities(equalities, nlp)
+    efun, ejac = _stacked_equalities(equalities, nlp, guess)
 
     def f_u(u):
         value, grad = objective.fun_and_grad(guess + P @ u)
@@ -522,9 +538,10 @@ def _result(problem, nlp, terms, constraints, equalities, res, method, initial_c
     detail = "; ".join(text for _, text in violated)
     if violated and status == "success":
         status, message = "constraint_violated", f"{detail} (on the dense check grid)"
-    elif violated:
-        status = "infeasible"
-        message = getattr(res, "diagnosis", None) or f"{detail} (solver stopped: {message})"
+    elif violated and getattr(res, "diagnosis", None):  # phase 1 found no feasible trajectory
+        status, message = "infeasible", res.diagnosis
+    elif violated:  # no evidence of infeasibility (e.g. Nelder-Mead): the solver's own status
+        message = f"{detail} (solver stopped: {message})"
     elif status == "infeasible":  # the solver gave up, yet its last point meets every constraint
         status = "failed"
     extra.update(_extra(problem, nlp, constraints, margins))

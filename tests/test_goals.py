@@ -224,3 +224,22 @@ def test_bad_targets_and_via_points_raise_invalid_input():
         ViaPoint(0.5, q=[0.0], target=FrameTarget("tool0", [0, 0, 0]))
     with pytest.raises(InvalidInputError, match="exactly one of q"):
         ViaPoint(0.5)
+
+
+def test_planar_arm_reaches_a_tip_position_despite_the_constant_z_row():
+    # The two-link arm moves in z = 0: the z row of its position residual is identically zero,
+    # which SLSQP cannot take as an equality (rank deficient); it is left out, yet checked.
+    two_link = robots.load("two-link")
+    q = np.deg2rad([120.0, 60.0])
+    tip = np.array([np.cos(q[0]) + np.cos(q.sum()), np.sin(q[0]) + np.sin(q.sum()), 0.0])
+    res = solve(Problem(two_link, np.deg2rad([0.0, 30.0]), goal=FrameTarget("tip", tip), samples=SAMPLES))
+    assert res.success, res.message
+    assert np.linalg.norm(placement(two_link, res.trajectory.qf, "tip").translation - tip) < 1e-6
+    # A free final configuration can only do better than Example 1's fixed one (same samples);
+    # 1e-6 relative is the solvers' stopping accuracy.
+    fixed = solve(Problem(two_link, np.deg2rad([0.0, 30.0]), q, samples=SAMPLES))
+    assert res.cost <= fixed.cost * (1 + 1e-6)
+    unreachable = solve(Problem(two_link, np.deg2rad([0.0, 30.0]), goal=FrameTarget("tip", [1.0, 0.0, 0.3]),
+                                samples=SAMPLES))  # fmt: skip
+    assert unreachable.status == "infeasible"
+    assert "goal_position: frame tip misses its target position by 0.3 m" in unreachable.message
