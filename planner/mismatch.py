@@ -595,8 +595,9 @@ def solve_mismatch(
     sim0, sim = report(initial_traj), report(traj)
     if not sim.success:
         status, success, message = "failed", False, f"simulation of the optimised plan failed: {sim.message}"
-    dense = nlp.evaluate(x, derivatives=False, grid="dense", dynamics=False)
     constraints = problem_constraints(problem)
+    dynamics = any(c.needs_dynamics for c in constraints)
+    dense = nlp.evaluate(x, derivatives=False, grid="dense", dynamics=dynamics)
     margins = {c.name: c.worst(dense) for c in constraints}
     violated = [c.name for c in constraints if margins[c.name] < -c.tolerance]
     if violated and success:
