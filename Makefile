@@ -3,6 +3,8 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+# The NLPs are small and dense: BLAS threads only add contention (up to 8x slower SLSQP on 2 cores).
+export OPENBLAS_NUM_THREADS ?= 1
 
 .PHONY: install demo test lint format bench clean
 
