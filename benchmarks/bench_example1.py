@@ -61,6 +61,8 @@ def main() -> None:
     rows = []
     for name, problem in problems().items():
         for method, repeats in methods:
+            if method == "trust-constr" and name.startswith("ur5"):
+                continue  # minutes on the ur5's hundreds of limit rows: not informative
             row = {"problem": name, "paper_cost": PAPER_COST.get(name), **measure(problem, method, repeats)}
             rows.append(row)
             print_row(row)
