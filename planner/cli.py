@@ -264,6 +264,20 @@ def _summary_json(result) -> dict:
     )
 
 
+def _report(command: str, result, accepted: bool, args: argparse.Namespace, save, summary) -> None:
+    """Save (if accepted), print JSON or the human summary, and say on stderr when it failed."""
+    if args.out and accepted:
+        save(args.out)
+    if args.json:
+        print(json.dumps(summary()))
+    else:
+        print(result.summary())
+        if args.out:
+            print(f"wrote {args.out}" if accepted else f"not written: {args.out} (plan {result.status})")
+    if not result.success:
+        print(f"fourier-plan: {command} {result.status}: {result.message}", file=sys.stderr)
+
+
 def cmd_plan(args: argparse.Namespace) -> int:
     """Plan, print, optionally save; exit 1 when the plan did not succeed."""
     from planner.solve import solve
@@ -277,16 +291,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
             check_html_path(args.html)
     result = solve(problem, method=args.method, maxiter=args.maxiter)
     accepted = result.success or args.accept_unconverged
-    if args.out and accepted:
-        result.save(args.out)
-    if args.json:
-        print(json.dumps(_summary_json(result)))
-    else:
-        print(result.summary())
-        if args.out:
-            print(f"wrote {args.out}" if accepted else f"not written: {args.out} (plan {result.status})")
-    if not result.success:
-        print(f"fourier-plan: plan {result.status}: {result.message}", file=sys.stderr)
+    _report("plan", result, accepted, args, save=result.save, summary=lambda: _summary_json(result))
     if args.html or args.replay:
         _show_plan(result, args, accepted)
     return EXIT_OK if accepted else EXIT_FAILED
@@ -359,16 +364,10 @@ def cmd_mismatch(args: argparse.Namespace) -> int:
         problem, neglect, cost=cost, gradient=args.gradient, integrator=args.integrator, **options
     )
     accepted = result.success or args.accept_unconverged
-    if args.out and accepted:
-        result.to_result().save(args.out)
-    if args.json:
-        print(json.dumps(_clean(result.summary_dict())))
-    else:
-        print(result.summary())
-        if args.out:
-            print(f"wrote {args.out}" if accepted else f"not written: {args.out} (plan {result.status})")
-    if not result.success:
-        print(f"fourier-plan: mismatch {result.status}: {result.message}", file=sys.stderr)
+    _report(
+        "mismatch", result, accepted, args,
+        save=lambda path: result.to_result().save(path), summary=lambda: _clean(result.summary_dict()),
+    )  # fmt: skip
     return EXIT_OK if accepted else EXIT_FAILED
 
 

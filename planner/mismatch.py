@@ -43,7 +43,7 @@ from planner.basis import Trajectory
 from planner.constraints import problem_constraints
 from planner.exceptions import InvalidInputError
 from planner.nlp import NLP
-from planner.problem import Problem
+from planner.problem import Problem, non_negative
 from planner.result import Result
 from planner.simplified import SimplifiedDynamics, parse_neglect
 from planner.simulate import (
@@ -90,14 +90,7 @@ class MismatchCost:
 
     def __post_init__(self) -> None:
         for name in ("final_weight", "rate_weight", "final_rate_weight"):
-            value = getattr(self, name)
-            try:
-                value = float(value)
-            except (TypeError, ValueError):
-                raise InvalidInputError(f"{name} must be a number >= 0, got {value!r}") from None
-            if not (np.isfinite(value) and value >= 0):
-                raise InvalidInputError(f"{name} must be a finite number >= 0, got {value!r}")
-            object.__setattr__(self, name, value)
+            object.__setattr__(self, name, non_negative(getattr(self, name), name))
 
     def terms(self, sim: Simulation) -> dict[str, float]:
         """The cost's parts for a simulation on a uniform grid [rad^2 s and similar]."""

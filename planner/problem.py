@@ -69,6 +69,17 @@ def _positive(value: float, what: str) -> float:
     return v
 
 
+def non_negative(value: object, what: str) -> float:
+    """A finite float >= 0, or InvalidInputError naming ``what``."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"{what} must be a number >= 0, got {value!r}") from None
+    if not (np.isfinite(v) and v >= 0):
+        raise InvalidInputError(f"{what} must be a finite number >= 0, got {value!r}")
+    return v
+
+
 @dataclass
 class Problem:
     """Point-to-point motion of the robot's planned joints, with limits, obstacles and goals.
@@ -235,14 +246,7 @@ class Problem:
             if np.any(self.weights < 0):
                 raise InvalidInputError(f"weights must be >= 0, got {self.weights.tolist()}")
         for name in ("accel_weight", "time_weight"):
-            value = getattr(self, name)
-            try:
-                value = float(value)
-            except (TypeError, ValueError):
-                raise InvalidInputError(f"{name} must be a number >= 0, got {value!r}") from None
-            if not (np.isfinite(value) and value >= 0):
-                raise InvalidInputError(f"{name} must be a finite number >= 0, got {value!r}")
-            setattr(self, name, value)
+            setattr(self, name, non_negative(getattr(self, name), name))
         if self.position_limits:
             self.robot.check_within_limits(self.q0, "q0")
             if self.qf is not None:
