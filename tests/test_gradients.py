@@ -8,6 +8,7 @@ from planner import Problem
 from planner.constraints import problem_constraints
 from planner.costs import Acceleration, Duration, Effort
 from planner.nlp import NLP
+from tests.constraint_cases import fd_jacobian
 
 CASES = {
     "two-link fixed tf": ("two-link", dict(tf=1.0)),
@@ -28,15 +29,6 @@ def random_point(nlp: NLP, rng: np.random.Generator) -> np.ndarray:
     if nlp.free_tf:
         x[-1] = nlp.problem.tf
     return x
-
-
-def fd_jacobian(f, x: np.ndarray, h: float = 1e-6) -> np.ndarray:
-    cols = []
-    for k in range(x.size):
-        e = np.zeros_like(x)
-        e[k] = h
-        cols.append((np.asarray(f(x + e)) - np.asarray(f(x - e))) / (2 * h))
-    return np.stack(cols, axis=-1)
 
 
 @pytest.fixture(scope="module", params=list(CASES))
