@@ -202,7 +202,7 @@ def _refined(nlp, objective, constraints, equalities, x, method, maxiter, tol, r
         if method == "nelder-mead":
             res = _nelder_mead(nlp, objective, constraints, equalities, active, x, maxiter, tol)
         else:
-            res = _gradient(nlp, objective, constraints, equalities, active, x, method, maxiter, tol, P)
+            res = _restarted(nlp, objective, constraints, equalities, active, x, method, maxiter, tol, P)
         nit += int(getattr(res, "nit", 0) or 0)
         nfev += int(getattr(res, "nfev", 0) or 0)
         x = np.asarray(res.x, dtype=float)
@@ -233,6 +233,28 @@ def _refined(nlp, objective, constraints, equalities, x, method, maxiter, tol, r
             nlp = nlp.with_extra_points(points)
         start = x
     return res, nlp, (nit, nfev)
+
+
+LINE_SEARCH_FAILED = 8  # SLSQP: "Positive directional derivative for linesearch"
+RESTARTS = 2
+
+
+def _restarted(nlp, objective, constraints, equalities, active, x, method, maxiter, tol, P):
+    """The gradient solve, restarted (at most RESTARTS times) where SLSQP's line search failed.
+
+    SLSQP's quasi-Newton model goes stale on strongly curved constraint sets (a goal plus
+    obstacles and limits); restarting from its last point with the whitening refreshed
+    there is the standard remedy and usually converges in a few more iterations.
+    """
+    res = _gradient(nlp, objective, constraints, equalities, active, x, method, maxiter, tol, P)
+    for _ in range(RESTARTS):
+        if method != "slsqp" or res.status != LINE_SEARCH_FAILED or not np.all(np.isfinite(res.x)):
+            break
+        P = preconditioner(nlp, nlp.evaluate(res.x), nlp.problem.weights, objective.scale)
+        again = _gradient(nlp, objective, constraints, equalities, active, res.x, method, maxiter, tol, P)
+        again.nit, again.nfev = again.nit + res.nit, again.nfev + res.nfev
+        res = again
+    return res
 
 
 def _least_violation(

@@ -243,3 +243,24 @@ def test_planar_arm_reaches_a_tip_position_despite_the_constant_z_row():
                                 samples=SAMPLES))  # fmt: skip
     assert unreachable.status == "infeasible"
     assert "goal_position: frame tip misses its target position by 0.3 m" in unreachable.message
+
+
+def test_goal_with_obstacle_and_acceleration_limit_converges():
+    """SLSQP's line search fails once on this curved constraint set; the restart recovers."""
+    import robots
+    from planner import Problem, solve
+    from planner.goals import FrameTarget
+    from planner.obstacles import Sphere
+
+    ur5 = robots.load("ur5")
+    target = np.array([0.50, 0.49, 0.27])
+    problem = Problem(
+        ur5, q0=UR5_Q0, goal=FrameTarget("tool0", target), obstacles=[Sphere([0.011, 0.012, 0.514], 0.06)],
+        accel_limits=20.0, tf=1.5, samples=SAMPLES, terms=TERMS, accel_weight=1e-3,
+    )  # fmt: skip
+    res = solve(problem)
+    assert res.success, res.message
+    assert res.cost < res.initial_cost
+    # Goal equality to 1e-6 m and clearance/limits certified on the dense grid (solver tolerance).
+    assert res.margins["goal_position"] >= -1e-6
+    assert min(res.margins.values()) >= -1e-6
