@@ -289,7 +289,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         check_replay_options(args.speed, None)
         if args.html:
             check_html_path(args.html)
-    result = solve(problem, method=args.method, maxiter=args.maxiter)
+    result = solve(problem, method=args.method, maxiter=args.maxiter, resample=args.resample)
     accepted = result.success or args.accept_unconverged
     _report("plan", result, accepted, args, save=result.save, summary=lambda: _summary_json(result))
     if args.html or args.replay:
@@ -454,6 +454,10 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--time-weight", type=float, default=0.0, help="cost per second of motion (default 0)")
     plan.add_argument("--method", default="slsqp", choices=METHODS, help="solver (default slsqp)")
     plan.add_argument("--maxiter", type=int, help="solver iteration limit")
+    plan.add_argument(
+        "--resample", type=int, default=0, metavar="R",
+        help="if the dense check still fails, re-solve up to R times with the samples doubled",
+    )  # fmt: skip
     plan.add_argument("--out", help="write the JSON trajectory file here")
     plan.add_argument("--json", action="store_true", help="print one JSON object")
     plan.add_argument(
