@@ -289,6 +289,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
         check_replay_options(args.speed, None)
         if args.html:
             check_html_path(args.html)
+    if args.save_problem:
+        problem.save(args.save_problem)  # before solving: a failing case can be replayed
     result = solve(problem, method=args.method, maxiter=args.maxiter, resample=args.resample)
     accepted = result.success or args.accept_unconverged
     _report("plan", result, accepted, args, save=result.save, summary=lambda: _summary_json(result))
@@ -459,6 +461,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="if the dense check still fails, re-solve up to R times with the samples doubled",
     )  # fmt: skip
     plan.add_argument("--out", help="write the JSON trajectory file here")
+    plan.add_argument(
+        "--save-problem", metavar="FILE", help="also save the problem (planner.io.load_problem)"
+    )
     plan.add_argument("--json", action="store_true", help="print one JSON object")
     plan.add_argument(
         "--accept-unconverged", action="store_true", help="exit 0 and write --out even if the plan failed"

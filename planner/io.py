@@ -225,3 +225,91 @@ def write_text_atomic(text: str, path: str | Path) -> None:
     """Write UTF-8 text to ``path`` through a temporary file and a rename."""
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
+
+
+PROBLEM_FORMAT = "fourier-planner problem"
+_LIMIT_FIELDS = ("torque_limits", "velocity_limits", "accel_limits", "jerk_limits")
+
+
+def problem_to_dict(problem) -> dict:
+    """JSON document of a validated Problem: robot spec and joints plus every field.
+
+    Non-finite numbers (an unlimited joint, an open tf range) are written as null and
+    read back as +inf, so a saved failing case replays exactly.
+    """
+    p = problem
+    via = [
+        {"time": v.time, "q": v.q, "target": None if v.target is None else v.target.to_dict()}
+        for v in p.via_points
+    ]
+    return _clean(
+        {
+            "format": PROBLEM_FORMAT,
+            "version": VERSION,
+            "robot": p.robot.source or p.robot.name,
+            "joints": list(p.robot.joints),
+            "locked_configuration": p.robot.locked_configuration,
+            **{k: getattr(p, k) for k in ("q0", "qf", "qd0", "qdf", "qdd0", "qddf", "tf", "tf_range", "t0")},
+            **{k: getattr(p, k) for k in ("terms", "samples", "state_box", "position_limits", "weights")},
+            **{k: getattr(p, k) for k in ("accel_weight", "time_weight", "check_factor", *_LIMIT_FIELDS)},
+            "obstacles": [o.to_dict() for o in p.obstacles],
+            "clearance": p.clearance,
+            "self_collision": [list(pair) for pair in p.self_collision],
+            "goal": None if p.goal is None else p.goal.to_dict(),
+            "posture": p.posture,
+            "posture_weight": p.posture_weight,
+            "via_points": via,
+        }
+    )
+
+
+def save_problem(problem, path: str | Path) -> None:
+    """Save a Problem as JSON, atomically (load it back with :func:`load_problem`)."""
+    write_json_atomic(problem_to_dict(problem), path)
+
+
+def _inf_for_null(value):
+    """null (a non-finite number when saved) back to +inf, element-wise."""
+    if value is None:
+        return np.inf
+    if isinstance(value, list):
+        return [_inf_for_null(v) for v in value]
+    return value
+
+
+def load_problem(path: str | Path):
+    """Read a Problem saved by :func:`save_problem`, reloading its robot by spec."""
+    import robots
+    from planner.goals import FrameTarget, ViaPoint
+    from planner.obstacles import obstacle_from_dict
+    from planner.problem import Problem
+
+    path = Path(path)
+    if not path.is_file():
+        raise InvalidInputError(f"problem file '{path}' does not exist")
+    try:
+        doc = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise InvalidInputError(f"problem file '{path}' is not valid JSON: {exc}") from None
+    if not isinstance(doc, dict) or doc.get("format") != PROBLEM_FORMAT:
+        raise InvalidInputError(f"'{path}' is not a fourier-planner problem file")
+    try:
+        robot = robots.load(doc["robot"], joints=doc["joints"], reference=doc["locked_configuration"])
+        fields = {k: doc[k] for k in ("q0", "qf", "qd0", "qdf", "qdd0", "qddf", "tf", "t0", "terms")}
+        fields.update({k: doc[k] for k in ("samples", "state_box", "position_limits", "weights")})
+        fields.update({k: doc[k] for k in ("accel_weight", "time_weight", "check_factor", "clearance")})
+        fields.update({k: doc[k] for k in ("posture", "posture_weight")})
+        fields.update({k: None if doc[k] is None else _inf_for_null(doc[k]) for k in _LIMIT_FIELDS})
+        if doc["tf_range"] is not None:
+            fields["tf_range"] = tuple(_inf_for_null(doc["tf_range"]))
+        goal = doc["goal"]
+        fields["goal"] = None if goal is None else FrameTarget(**goal)
+        fields["obstacles"] = [obstacle_from_dict(o) for o in doc["obstacles"]]
+        fields["self_collision"] = [tuple(pair) for pair in doc["self_collision"]]
+        fields["via_points"] = [
+            ViaPoint(v["time"], q=v["q"], target=None if v["target"] is None else FrameTarget(**v["target"]))
+            for v in doc["via_points"]
+        ]
+    except (KeyError, TypeError) as exc:
+        raise InvalidInputError(f"problem file '{path}' lacks or mistypes a field: {exc}") from None
+    return Problem(robot, **fields)

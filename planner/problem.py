@@ -169,6 +169,12 @@ class Problem:
     def __post_init__(self) -> None:
         self.validate()
 
+    def save(self, path) -> None:
+        """Save as JSON (planner.io.load_problem reads it back): a failing case can be replayed."""
+        from planner.io import save_problem
+
+        save_problem(self, path)
+
     @property
     def n(self) -> int:
         """Number of planned joints."""

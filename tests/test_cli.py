@@ -86,3 +86,13 @@ def test_unconverged_plan_exits_1_and_writes_nothing(tmp_path):
     assert not out.exists()
     proc = run("plan", *EXAMPLE1, "--maxiter", "2", "--out", str(out), "--accept-unconverged")
     assert proc.returncode == 0 and json.loads(out.read_text())["status"] == "max_iterations"
+
+
+def test_save_problem_then_replay_it(tmp_path):
+    path = tmp_path / "problem.json"
+    proc = run("plan", *EXAMPLE1, "--save-problem", str(path), "--json")
+    assert proc.returncode == 0, proc.stderr
+    from planner import solve
+    from planner.io import load_problem
+
+    assert solve(load_problem(path)).cost == json.loads(proc.stdout)["cost"]

@@ -65,3 +65,45 @@ def test_bad_files(tmp_path, content, pattern):
         load_result(path)
     with pytest.raises(InvalidInputError, match="does not exist"):
         load_result(tmp_path / "missing.json")
+
+
+def test_problem_round_trip_replays_the_same_plan(tmp_path):
+    from planner.io import load_problem
+
+    problem = example1("state_constrained", samples=51)
+    problem.save(tmp_path / "problem.json")
+    loaded = load_problem(tmp_path / "problem.json")
+    a, b = solve(problem), solve(loaded)
+    assert a.cost == b.cost and np.array_equal(a.x, b.x)  # same input, same output, bit for bit
+
+
+def test_problem_round_trip_keeps_every_field(tmp_path):
+    import robots
+    from planner import Problem
+    from planner.goals import FrameTarget, ViaPoint
+    from planner.io import load_problem, problem_to_dict
+    from planner.obstacles import Box, Sphere
+
+    problem = Problem(
+        robots.load("ur5"), q0=[-0.6, -1.2, 1.4, -1.8, -1.57, 0.0],
+        goal=FrameTarget("tool0", [0.5, 0.49, 0.27], np.eye(3)),
+        obstacles=[Sphere([0.011, 0.012, 0.514], 0.06), Box([1, 1, 1], [0.1, 0.2, 0.3])],
+        torque_limits=[100, np.inf, 100, 20, 20, 20], accel_limits=20.0, tf=1.5, samples=31,
+        accel_weight=1e-3, via_points=[ViaPoint(0.7, q=[0, -1.2, 1.4, -1.8, -1.57, 0.0])],
+        self_collision=[("wrist_2_link", "shoulder_link")],
+    )  # fmt: skip
+    problem.save(tmp_path / "problem.json")
+    loaded = load_problem(tmp_path / "problem.json")
+    assert problem_to_dict(loaded) == problem_to_dict(problem)
+    assert np.isinf(loaded.torque_limits[1])  # an unlimited joint stays unlimited
+
+
+def test_bad_problem_file(tmp_path):
+    from planner.io import load_problem
+
+    path = tmp_path / "p.json"
+    path.write_text('{"format": "fourier-planner problem", "robot": "two-link"}')
+    with pytest.raises(InvalidInputError, match="lacks or mistypes a field"):
+        load_problem(path)
+    with pytest.raises(InvalidInputError, match="does not exist"):
+        load_problem(tmp_path / "none.json")
