@@ -37,3 +37,11 @@ def test_readme_python_snippet_runs_as_written(tmp_path):
     status, cost, initial = proc.stdout.split()
     assert status == "success" and float(cost) < 122.9 and abs(float(initial) - 387.5) < 0.1
     assert (tmp_path / "plan.json").stat().st_mode & 0o044  # readable like any file the user writes
+
+
+def test_import_planner_keeps_heavy_optional_packages_out():
+    heavy = "('matplotlib', 'meshcat', 'playwright')"
+    code = f"import sys, planner, robots; print(sorted(m for m in {heavy} if m in sys.modules))"
+    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "[]"  # plotting and replay are imported where they are used
