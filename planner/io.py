@@ -142,15 +142,20 @@ def trajectory_from_dict(doc: dict) -> Trajectory:
     )
 
 
-def load_document(path: str | Path) -> dict:
-    """Read and check the JSON of a trajectory file."""
+def read_json(path: str | Path, what: str) -> object:
+    """Parsed JSON of ``path``, or InvalidInputError naming ``what`` when missing or malformed."""
     path = Path(path)
     if not path.is_file():
-        raise InvalidInputError(f"trajectory file '{path}' does not exist")
+        raise InvalidInputError(f"{what} '{path}' does not exist")
     try:
-        doc = json.loads(path.read_text())
+        return json.loads(path.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InvalidInputError(f"trajectory file '{path}' is not valid JSON: {exc}") from None
+        raise InvalidInputError(f"{what} '{path}' is not valid JSON: {exc}") from None
+
+
+def load_document(path: str | Path) -> dict:
+    """Read and check the JSON of a trajectory file."""
+    doc = read_json(path, "trajectory file")
     if not isinstance(doc, dict) or doc.get("format") != FORMAT:
         raise InvalidInputError(f"'{path}' is not a fourier-planner trajectory file")
     if doc.get("version") != VERSION:
@@ -284,13 +289,7 @@ def load_problem(path: str | Path):
     from planner.obstacles import obstacle_from_dict
     from planner.problem import Problem
 
-    path = Path(path)
-    if not path.is_file():
-        raise InvalidInputError(f"problem file '{path}' does not exist")
-    try:
-        doc = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InvalidInputError(f"problem file '{path}' is not valid JSON: {exc}") from None
+    doc = read_json(path, "problem file")
     if not isinstance(doc, dict) or doc.get("format") != PROBLEM_FORMAT:
         raise InvalidInputError(f"'{path}' is not a fourier-planner problem file")
     try:

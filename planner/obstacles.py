@@ -10,7 +10,6 @@ the command-line form ``sphere:x,y,z,r``, ``box:x,y,z,sx,sy,sz[,roll,pitch,yaw]`
 
 from __future__ import annotations
 
-import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -221,13 +220,9 @@ def load_obstacles(path: str | Path) -> list[Obstacle]:
     A trajectory file written by a plan with obstacles also qualifies: its
     ``extra.obstacles`` are read.
     """
-    path = Path(path)
-    if not path.is_file():
-        raise InvalidInputError(f"obstacle file '{path}' does not exist")
-    try:
-        doc = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise InvalidInputError(f"obstacle file '{path}' is not valid JSON: {exc}") from None
+    from planner.io import read_json
+
+    doc = read_json(path, "obstacle file")
     if isinstance(doc, dict):
         doc = doc.get("obstacles", doc.get("extra", {}).get("obstacles"))
     if not isinstance(doc, list):
