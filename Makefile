@@ -36,6 +36,7 @@ format: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_example1.py
+	$(BIN)/python -m benchmarks.bench_constraints
 	$(BIN)/python benchmarks/bench_mismatch.py
 
 clean:
