@@ -27,9 +27,9 @@ import pinocchio as pin
 
 import robots
 from planner import Problem, solve
-from planner.goals import FrameTarget, ViaPoint
 from planner.io import write_json_atomic
-from planner.obstacles import Box, Capsule, Sphere
+from planner.model.obstacles import Box, Capsule, Sphere
+from planner.model.targets import FrameTarget, ViaPoint
 
 SAMPLES, TERMS = 31, 2
 UR5_Q0 = [-0.6, -1.2, 1.4, -1.8, -1.57, 0.0]

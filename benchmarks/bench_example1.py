@@ -17,7 +17,7 @@ from pathlib import Path
 import robots
 from planner import Problem, solve
 from planner.io import write_json_atomic
-from planner.paper import PAPER_COST, example1
+from planner.model.paper import PAPER_COST, example1
 
 UR5_MOTION = ([0.0, -1.2, 1.0, -1.4, -1.5, 0.0], [0.6, -1.0, 0.8, -1.2, -1.3, 0.3])
 

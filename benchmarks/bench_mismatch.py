@@ -20,9 +20,9 @@ import pinocchio as pin
 import scipy
 
 import robots
-from planner.io import _clean, write_json_atomic
-from planner.mismatch import solve_mismatch
-from planner.problem import Problem
+from planner.io import to_json, write_json_atomic
+from planner.model.problem import Problem
+from planner.solvers.mismatch import solve_mismatch
 
 RESULTS = Path(__file__).resolve().parent / "results" / "mismatch.json"
 UR5_Q0_DEG = np.array([0.0, -60.0, 90.0, -120.0, -90.0, 0.0])
@@ -90,7 +90,7 @@ def main(argv: list[str] | None = None) -> int:
         "cases": rows,
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    write_json_atomic(_clean(document), args.out)
+    write_json_atomic(to_json(document), args.out)
     print(f"\nwrote {args.out}")
     return 0
 

@@ -9,9 +9,10 @@ import argparse
 
 import robots
 from planner import solve
-from planner.nlp import NLP
-from planner.paper import CASE_TITLES, CASES, PAPER_COST, example1
-from planner.solve import METHODS, problem_costs
+from planner.model.paper import CASE_TITLES, CASES, PAPER_COST, example1
+from planner.nlp.assembly import problem_costs
+from planner.nlp.program import NLP
+from planner.solvers.dispatch import METHODS
 
 
 def cubic_cost(problem) -> float:

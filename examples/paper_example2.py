@@ -21,11 +21,11 @@ from pathlib import Path
 import numpy as np
 
 import robots
-from planner.mismatch import solve_mismatch
-from planner.nlp import NLP
-from planner.problem import Problem
-from planner.simplified import SimplifiedDynamics
-from planner.simulate import simulate
+from planner.dynamics.simplified import SimplifiedDynamics
+from planner.dynamics.simulate import simulate
+from planner.model.problem import Problem
+from planner.nlp.program import NLP
+from planner.solvers.mismatch import solve_mismatch
 
 CASES = (("coriolis",), ("coriolis", "centrifugal"))
 
@@ -37,7 +37,7 @@ def degrees(values: np.ndarray) -> str:
 def neglected_peak(robot: robots.Robot, trajectory, neglect: tuple[str, ...]) -> float:
     """Largest neglected torque [N m] along a plan: what the simplified controller leaves out."""
     t = np.linspace(trajectory.t0, trajectory.tf, 201)
-    terms = SimplifiedDynamics(robot).terms(trajectory(t, 0), trajectory(t, 1), trajectory(t, 2))
+    terms = SimplifiedDynamics(robot).components(trajectory(t, 0), trajectory(t, 1), trajectory(t, 2))
     return float(np.max(np.abs(sum(getattr(terms, name) for name in neglect))))
 
 

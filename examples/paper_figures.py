@@ -24,7 +24,7 @@ import numpy as np
 
 import robots
 from planner import Problem, Trajectory, solve
-from planner.plot import Motion, figure, save_figure
+from planner.viz.plot import Motion, figure, save_figure
 
 Q0_DEG, QF_DEG = (0.0, 30.0), (120.0, 60.0)
 PAPER_COST = {"cubic": 387.5, "state constrained": 341.8, "unconstrained": 122.9, "free final time": 20.7}
@@ -35,7 +35,7 @@ def plans() -> dict[str, Motion]:
     """The four trajectories of Example 1, as plottable motions."""
     robot = robots.load("two-link")
     q0, qf = np.radians(Q0_DEG), np.radians(QF_DEG)
-    cubic = Trajectory.cubic(0.0, 1.0, q0, qf, np.zeros(2), np.zeros(2), terms=2)
+    cubic = Trajectory.cubic(0.0, 1.0, q0, qf, np.zeros(2), np.zeros(2), fourier_terms=2)
     out = {"cubic": Motion.from_trajectory(robot, cubic, "cubic")}
     cases = {
         "state constrained": {"state_box": True},

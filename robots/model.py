@@ -126,6 +126,16 @@ class Robot:
                     f"[{self.lower[i]:.6g}, {self.upper[i]:.6g}]"
                 )
 
+    def frame_id(self, frame: str) -> int:
+        """Index of a frame of the reduced model; InvalidInputError naming some frames if absent."""
+        model = self.model
+        if not isinstance(frame, str) or not model.existFrame(frame):
+            names = [f.name for f in model.frames if f.type == pin.FrameType.BODY][-6:]
+            raise InvalidInputError(
+                f"robot '{self.name}' has no frame {frame!r}; its link frames end with: {', '.join(names)}"
+            )
+        return int(model.getFrameId(frame))
+
 
 def plannable_joints(model: pin.Model) -> list[str]:
     """Names of the joints planned by default: 1-dof joints except grippers/fingers."""

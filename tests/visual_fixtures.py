@@ -17,7 +17,7 @@ from scipy.integrate import solve_ivp
 
 import robots
 from planner import Problem, Result, solve
-from planner.dynamics import inverse_dynamics
+from planner.dynamics.inverse import inverse_dynamics
 
 Q0_DEG, QF_DEG = (0.0, 30.0), (120.0, 60.0)  # the paper's Example 1
 SIM_END_S = 1.2  # the actual motion runs on 0.2 s past the planned final time

@@ -1,0 +1,137 @@
+"""The subcommands of ``fourier-plan``: plan, replay, plot, mismatch, robots; each returns an exit code.
+
+Exit codes: EXIT_OK (0) success; EXIT_FAILED (1) the plan failed or did not converge
+(unless ``--accept-unconverged``); EXIT_USAGE (2) bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from planner.cli.args import problem_from_args
+from planner.exceptions import InvalidInputError
+
+EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
+
+
+def _report(command: str, result, accepted: bool, args: argparse.Namespace, save, summary) -> None:
+    """Save (if accepted), print JSON or the human summary, and say on stderr when it failed."""
+    if args.out and accepted:
+        save(args.out)
+    if args.json:
+        print(json.dumps(summary()))
+    else:
+        print(result.summary())
+        if args.out:
+            print(f"wrote {args.out}" if accepted else f"not written: {args.out} (plan {result.status})")
+    if not result.success:
+        print(f"fourier-plan: {command} {result.status}: {result.message}", file=sys.stderr)
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    """Plan, print, optionally save; exit 1 when the plan did not succeed."""
+    from planner.solvers.dispatch import solve
+
+    problem = problem_from_args(args)
+    if args.html or args.replay:  # bad viewing options fail before the solve, not after
+        from planner.viz import check_html_path, check_replay_options
+
+        check_replay_options(args.speed, None)
+        if args.html:
+            check_html_path(args.html)
+    if args.save_problem:
+        problem.save(args.save_problem)  # before solving: a failing case can be replayed
+    result = solve(problem, method=args.method, maxiter=args.maxiter, resample=args.resample)
+    accepted = result.success or args.accept_unconverged
+    _report("plan", result, accepted, args, save=result.save, summary=result.summary_dict)
+    if args.html or args.replay:
+        _show_plan(result, args, accepted)
+    return EXIT_OK if accepted else EXIT_FAILED
+
+
+def _show_plan(result, args: argparse.Namespace, accepted: bool) -> None:
+    """plan --html / --replay: look at the plan just made (only if it was accepted, like --out)."""
+    out = sys.stderr if args.json else sys.stdout
+    if not accepted:
+        print(f"not shown: plan {result.status} (use --accept-unconverged to look at it)", file=out)
+        return
+    if args.html:
+        from planner.viz import write_html
+
+        write_html(result, args.html)
+        print(f"wrote {args.html}", file=out)
+    if args.replay:
+        from planner.viz import replay
+
+        replay(result, speed=args.speed, stream=out)
+
+
+def cmd_replay(args: argparse.Namespace) -> int:
+    """Replay a trajectory file in the browser, or write it as one HTML file."""
+    from planner.model.result import Result
+    from planner.viz import replay, write_html
+
+    result = Result.load(args.trajectory)
+    if args.html:
+        write_html(result, args.html, robot=args.robot, fps=args.fps)
+        print(f"wrote {args.html}")
+        return EXIT_OK
+    replay(result, robot=args.robot, speed=args.speed, loops=args.loops, fps=args.fps)
+    return EXIT_OK
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    """Draw trajectory files into one figure file."""
+    from planner.viz.plot import plot_files
+
+    path = plot_files(
+        args.trajectories,
+        args.out,
+        kind=args.kind,
+        labels=args.labels,
+        interval=args.interval,
+        units=args.units,
+        title=args.title,
+        dpi=args.dpi,
+    )
+    print(f"wrote {path}")
+    return EXIT_OK
+
+
+def cmd_mismatch(args: argparse.Namespace) -> int:
+    """Optimise a plan for a simplified controller (paper Example 2); exit 1 if unconverged."""
+    from planner._files import to_json
+    from planner.dynamics.simplified import EFFECTS, parse_neglect
+    from planner.solvers.mismatch import MismatchCost, solve_mismatch
+
+    neglect = parse_neglect(args.neglect)
+    if not neglect:
+        raise InvalidInputError(f"--neglect needs at least one effect; allowed: {', '.join(EFFECTS)}")
+    cost = MismatchCost(args.weight, args.rate_weight, args.final_rate_weight)
+    problem = problem_from_args(args)
+    options = {
+        k: getattr(args, k)
+        for k in ("rtol", "atol", "maxiter", "tracking_tol")
+        if getattr(args, k) is not None
+    }
+    result = solve_mismatch(
+        problem, neglect, cost=cost, gradient=args.gradient, integrator=args.integrator, **options
+    )
+    accepted = result.success or args.accept_unconverged
+    _report(
+        "mismatch", result, accepted, args,
+        save=lambda path: result.to_result().save(path), summary=lambda: to_json(result.summary_dict()),
+    )  # fmt: skip
+    return EXIT_OK if accepted else EXIT_FAILED
+
+
+def cmd_robots(args: argparse.Namespace) -> int:
+    """List the built-in and example-robot-data robot names."""
+    import robots
+
+    print(robots.TWO_LINK_NAME)
+    for name in robots.example_robot_names():
+        print(name)
+    return EXIT_OK

@@ -1,0 +1,346 @@
+"""The planning problem: a plain, validated, inspectable description of what to plan, and its file.
+
+The problem file (``Problem.save`` / ``Problem.load``, also ``planner.io.save_problem`` /
+``load_problem``) is JSON: format "fourier-planner problem", version 1, the robot spec,
+its planned joints and locked configuration, and every field (radians, seconds, metres);
+non-finite numbers (an unlimited joint, an open tf range) are written as null and read
+back as +inf, so a saved failing case replays exactly.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from planner._checks import is_whole, non_negative, real, seconds, whole
+from planner._checks import limits as _limits
+from planner._checks import vector as _vector
+from planner._files import inf_for_null, read_json, to_json, write_json_atomic
+from planner.exceptions import InvalidInputError
+from planner.model.obstacles import Obstacle, obstacle_from_dict
+from planner.model.targets import FrameTarget, ViaPoint
+
+if TYPE_CHECKING:
+    from robots import Robot
+
+DEFAULT_SAMPLES = 101
+DEFAULT_TF_MIN_S = 0.01
+DEFAULT_CLEARANCE_M = 0.02
+PROBLEM_FORMAT = "fourier-planner problem"
+VERSION = 1
+LIMIT_FIELDS = ("torque_limits", "velocity_limits", "accel_limits", "jerk_limits")
+_positive = seconds
+
+
+@dataclass
+class Problem:
+    """Point-to-point motion of the robot's planned joints, with limits, obstacles and goals.
+
+    Joint values in [rad] ([m] for prismatic joints), times in [s], in ``robot.joints``
+    order. Boundary accelerations are free unless given (``qdd0``/``qddf``). The final
+    time is fixed at ``tf`` unless ``tf_range = (lo, hi)`` makes it free within
+    [lo, hi], in which case ``tf`` is the initial guess (default: ``hi``).
+
+    The final state is ``qf`` in joint space, or an end-effector ``goal`` (a frame
+    placed at a position or pose): the final configuration is then free (paper eq. 3),
+    ``qf`` if given is only the starting point of the inverse kinematics that makes
+    its initial guess, and ``posture`` adds ``posture_weight |qf - posture|^2``.
+
+    Limits are hard constraints at every instant, certified on the dense grid:
+    ``True`` takes the URDF's (effort, velocity), ``False``/None means none, a number
+    or (n,) array overrides per joint (``inf`` disables one joint). Torque and
+    velocity limits are ON by default (a URDF 0 or missing limit means none, so the
+    paper's two-link arm is unconstrained); acceleration and jerk limits are off.
+
+    Attributes:
+        robot: the robot, with its planned joints and limits.
+        q0: initial joint positions (n,).
+        qf: final joint positions (n,); with a ``goal``, optional IK starting point.
+        qd0, qdf: initial and final joint velocities (n,) [rad/s], default zero.
+        qdd0, qddf: fixed boundary accelerations (n,) [rad/s^2], or None for free.
+        tf: final time [s] (fixed), or initial guess for a free final time.
+        tf_range: (lo, hi) bounds [s] of a free final time, or None for fixed tf.
+        t0: initial time [s].
+        terms: number K >= 0 of Fourier terms per joint.
+        samples: odd number N >= 3 of samples for the cost integral and constraints.
+        state_box: keep each joint within [min(q0, qf), max(q0, qf)] (paper's case).
+        position_limits: keep joints within the URDF position limits.
+        weights: per-joint effort weights (n,), J = int sum_i w_i tau_i^2 dt.
+        accel_weight: weight of the regulariser int sum_i qdd_i^2 dt (default 0);
+            a small value keeps near-inertialess joints (wrists) from wandering.
+        time_weight: cost per second of motion [cost unit / s] (default 0), for
+            free-final-time problems that trade effort against duration.
+        check_factor: the dense check grid has ``check_factor`` x more intervals.
+        torque_limits: |tau_i| <= limit_i [N m]; True = URDF effort limits.
+        velocity_limits: |qd_i| <= limit_i [rad/s]; True = URDF velocity limits.
+        accel_limits: |qdd_i| <= limit_i [rad/s^2], or None.
+        jerk_limits: |qddd_i| <= limit_i [rad/s^3], or None.
+        obstacles: world-frame Sphere/Box/Capsule obstacles (or their dicts).
+        clearance: least distance [m] between any moving robot geometry and any
+            obstacle, and between the bodies of each self-collision pair.
+        self_collision: pairs of link (or geometry) names kept ``clearance`` apart.
+        goal: end-effector FrameTarget reached at tf, or None for the joint-space qf.
+        posture: preferred final configuration (n,) for a goal problem, or None.
+        posture_weight: weight of the posture cost [cost unit / rad^2].
+        via_points: ViaPoints (joint values or frame targets at given times).
+
+    After validation the four limit fields hold (n,) arrays, ``inf`` where unlimited.
+    """
+
+    robot: Robot
+    q0: np.ndarray
+    qf: np.ndarray | None = None
+    qd0: np.ndarray | None = None
+    qdf: np.ndarray | None = None
+    qdd0: np.ndarray | None = None
+    qddf: np.ndarray | None = None
+    tf: float | None = None
+    tf_range: tuple[float, float] | None = None
+    t0: float = 0.0
+    terms: int = 2
+    samples: int = DEFAULT_SAMPLES
+    state_box: bool = False
+    position_limits: bool = True
+    weights: np.ndarray | None = None
+    accel_weight: float = 0.0
+    time_weight: float = 0.0
+    check_factor: int = 10
+    torque_limits: bool | float | np.ndarray | None = True
+    velocity_limits: bool | float | np.ndarray | None = True
+    accel_limits: float | np.ndarray | None = None
+    jerk_limits: float | np.ndarray | None = None
+    obstacles: Sequence[Obstacle] = ()
+    clearance: float = DEFAULT_CLEARANCE_M
+    self_collision: Sequence[tuple[str, str]] = ()
+    goal: FrameTarget | None = None
+    posture: np.ndarray | None = None
+    posture_weight: float = 1.0
+    via_points: Sequence[ViaPoint] = ()
+    _validated: bool = field(default=False, init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self.validate()
+
+    def to_dict(self) -> dict:
+        """JSON document of the validated Problem: robot spec and joints plus every field."""
+        p = self
+        via = [
+            {"time": v.time, "q": v.q, "target": None if v.target is None else v.target.to_dict()}
+            for v in p.via_points
+        ]
+        fields = ("q0", "qf", "qd0", "qdf", "qdd0", "qddf", "tf", "tf_range", "t0", "terms", "samples")
+        fields += ("state_box", "position_limits", "weights", "accel_weight", "time_weight", "check_factor")
+        return to_json(
+            {
+                "format": PROBLEM_FORMAT,
+                "version": VERSION,
+                "robot": p.robot.source or p.robot.name,
+                "joints": list(p.robot.joints),
+                "locked_configuration": p.robot.locked_configuration,
+                **{k: getattr(p, k) for k in (*fields, *LIMIT_FIELDS)},
+                "obstacles": [o.to_dict() for o in p.obstacles],
+                "clearance": p.clearance,
+                "self_collision": [list(pair) for pair in p.self_collision],
+                "goal": None if p.goal is None else p.goal.to_dict(),
+                "posture": p.posture,
+                "posture_weight": p.posture_weight,
+                "via_points": via,
+            }
+        )
+
+    @classmethod
+    def from_dict(cls, doc: object, path: object = "<dict>") -> Problem:
+        """A Problem from its JSON document, reloading its robot by spec (``path`` names it in errors)."""
+        import robots
+
+        if not isinstance(doc, dict) or doc.get("format") != PROBLEM_FORMAT:
+            raise InvalidInputError(f"'{path}' is not a fourier-planner problem file")
+        try:
+            robot = robots.load(doc["robot"], joints=doc["joints"], reference=doc["locked_configuration"])
+            names = ("q0", "qf", "qd0", "qdf", "qdd0", "qddf", "tf", "t0", "terms", "samples", "state_box")
+            names += ("position_limits", "weights", "accel_weight", "time_weight", "check_factor")
+            fields = {k: doc[k] for k in (*names, "clearance", "posture", "posture_weight")}
+            fields.update({k: None if doc[k] is None else inf_for_null(doc[k]) for k in LIMIT_FIELDS})
+            if doc["tf_range"] is not None:
+                fields["tf_range"] = tuple(inf_for_null(doc["tf_range"]))
+            goal = doc["goal"]
+            fields["goal"] = None if goal is None else FrameTarget(**goal)
+            fields["obstacles"] = [obstacle_from_dict(o) for o in doc["obstacles"]]
+            fields["self_collision"] = [tuple(pair) for pair in doc["self_collision"]]
+            fields["via_points"] = [
+                ViaPoint(
+                    v["time"], q=v["q"], target=None if v["target"] is None else FrameTarget(**v["target"])
+                )
+                for v in doc["via_points"]
+            ]
+        except (KeyError, TypeError) as exc:
+            raise InvalidInputError(f"problem file '{path}' lacks or mistypes a field: {exc}") from None
+        return cls(robot, **fields)
+
+    def save(self, path) -> None:
+        """Save as JSON, atomically (:meth:`load` reads it back): a failing case can be replayed."""
+        write_json_atomic(self.to_dict(), path)
+
+    @classmethod
+    def load(cls, path) -> Problem:
+        """Read a Problem saved by :meth:`save`, reloading its robot by spec."""
+        return cls.from_dict(read_json(path, "problem file"), path)
+
+    @property
+    def n(self) -> int:
+        """Number of planned joints."""
+        return self.robot.n
+
+    @property
+    def free_time(self) -> bool:
+        """True when the final time is a decision variable."""
+        return self.tf_range is not None
+
+    @property
+    def free_final(self) -> bool:
+        """True when the final configuration is a decision variable (end-effector goal)."""
+        return self.goal is not None
+
+    def validate(self) -> None:
+        """Convert and check every field; raise InvalidInputError naming the first bad one."""
+        n, joints = self.robot.n, self.robot.joints
+        self.q0 = _vector(self.q0, n, "q0", joints)
+        if self.goal is None and self.qf is None:
+            raise InvalidInputError("give qf (final joint positions) or goal (an end-effector FrameTarget)")
+        if self.qf is not None:
+            self.qf = _vector(self.qf, n, "qf", joints)
+        zeros = np.zeros(n)
+        self.qd0 = zeros.copy() if self.qd0 is None else _vector(self.qd0, n, "qd0", joints)
+        self.qdf = zeros.copy() if self.qdf is None else _vector(self.qdf, n, "qdf", joints)
+        if self.qdd0 is not None:
+            self.qdd0 = _vector(self.qdd0, n, "qdd0", joints)
+        if self.qddf is not None:
+            self.qddf = _vector(self.qddf, n, "qddf", joints)
+        if is_whole(self.terms) and self.terms < 0:
+            raise InvalidInputError(f"terms (K) must be >= 0, got {self.terms}")
+        self.terms = whole(self.terms, "terms (K)", 0)
+        if not is_whole(self.samples) or self.samples < 3 or self.samples % 2 == 0:
+            raise InvalidInputError(
+                f"samples must be an odd whole number >= 3 (Simpson's rule), got {self.samples!r}"
+            )
+        self.samples = int(self.samples)
+        self.check_factor = whole(self.check_factor, "check_factor", 1)
+        self.t0 = real(self.t0, "t0", noun="number of seconds")
+        if self.tf_range is not None:
+            try:
+                lo, hi = self.tf_range
+            except (TypeError, ValueError):
+                raise InvalidInputError(
+                    f"tf_range must be a pair (lo, hi) of durations [s], got {self.tf_range!r}"
+                ) from None
+            lo = _positive(lo, "tf_range lower bound")
+            hi = float(hi)
+            if np.isnan(hi) or hi < lo:
+                raise InvalidInputError(f"tf_range upper bound must be >= lower bound {lo}, got {hi}")
+            if not np.isfinite(hi) and self.tf is None:
+                raise InvalidInputError("tf_range with no upper bound needs an initial guess tf")
+            self.tf_range = (lo, hi)
+            tf = hi if self.tf is None else _positive(self.tf, "tf")
+            if not lo <= tf <= hi:
+                raise InvalidInputError(f"initial guess tf = {tf} is outside tf_range [{lo}, {hi}]")
+            self.tf = tf
+        else:
+            self.tf = 1.0 if self.tf is None else _positive(self.tf, "tf")
+        if self.tf <= self.t0 or (self.tf_range is not None and self.tf_range[0] <= self.t0):
+            raise InvalidInputError(f"final time must be later than t0 = {self.t0} s, got tf = {self.tf}")
+        if self.weights is None:
+            self.weights = np.ones(n)
+        else:
+            self.weights = _vector(self.weights, n, "weights", joints)
+            if np.any(self.weights < 0):
+                raise InvalidInputError(f"weights must be >= 0, got {self.weights.tolist()}")
+        for name in ("accel_weight", "time_weight"):
+            setattr(self, name, non_negative(getattr(self, name), name))
+        if self.position_limits:
+            self.robot.check_within_limits(self.q0, "q0")
+            if self.qf is not None:
+                self.robot.check_within_limits(self.qf, "qf")
+        self._validate_limits()
+        self._validate_goal()
+        self._validate_geometry()
+        self._validated = True
+
+    def _validate_limits(self) -> None:
+        robot, n, joints = self.robot, self.robot.n, self.robot.joints
+        self.torque_limits = _limits(self.torque_limits, robot.effort_limit, n, "torque_limits", joints)
+        self.velocity_limits = _limits(
+            self.velocity_limits, robot.velocity_limit, n, "velocity_limits", joints
+        )
+        self.accel_limits = _limits(self.accel_limits, None, n, "accel_limits", joints)
+        self.jerk_limits = _limits(self.jerk_limits, None, n, "jerk_limits", joints)
+        checks = [
+            ("qd0", self.qd0, self.velocity_limits, "rad/s"),
+            ("qdf", self.qdf, self.velocity_limits, "rad/s"),
+        ]
+        checks += [
+            (k, v, self.accel_limits, "rad/s^2") for k, v in (("qdd0", self.qdd0), ("qddf", self.qddf))
+        ]
+        for what, value, limit, unit in checks:
+            if value is None:
+                continue
+            bad = np.flatnonzero(np.abs(value) > limit + 1e-12)
+            if bad.size:
+                i = int(bad[0])
+                raise InvalidInputError(
+                    f"{what}[{i}] = {value[i]:.6g} {unit} for joint '{joints[i]}' exceeds its limit "
+                    f"{limit[i]:.6g} {unit}"
+                )
+
+    def _validate_goal(self) -> None:
+        n, joints = self.robot.n, self.robot.joints
+        if self.goal is not None:
+            if not isinstance(self.goal, FrameTarget):
+                raise InvalidInputError(f"goal must be a planner.FrameTarget, got {type(self.goal).__name__}")
+            self.robot.frame_id(self.goal.frame)
+            if self.state_box:
+                raise InvalidInputError(
+                    "state_box needs a joint-space qf; it cannot be used with an end-effector goal"
+                )
+        if self.posture is not None:
+            if self.goal is None:
+                raise InvalidInputError(
+                    "posture needs an end-effector goal (the final configuration is fixed by qf)"
+                )
+            self.posture = _vector(self.posture, n, "posture", joints)
+        self.posture_weight = non_negative(self.posture_weight, "posture_weight")
+        vias = tuple(self.via_points or ())
+        for k, via in enumerate(vias):
+            if not isinstance(via, ViaPoint):
+                raise InvalidInputError(f"via_points[{k}] must be a planner.ViaPoint, got {via!r}")
+            if self.free_time:
+                raise InvalidInputError("via points need a fixed final time (tf without tf_range)")
+            if not self.t0 < via.time < self.tf:
+                raise InvalidInputError(
+                    f"via_points[{k}] time {via.time:g} s must lie strictly between t0 = {self.t0:g} s "
+                    f"and tf = {self.tf:g} s"
+                )
+            if via.q is not None:
+                q = _vector(via.q, n, f"via_points[{k}].q", joints)
+                if self.position_limits:
+                    self.robot.check_within_limits(q, f"via_points[{k}].q")
+            else:
+                self.robot.frame_id(via.target.frame)
+        times = [v.time for v in vias]
+        if len(set(times)) != len(times):
+            raise InvalidInputError(f"via points must have distinct times, got {times}")
+        self.via_points = vias
+
+    def _validate_geometry(self) -> None:
+        self.obstacles = tuple(
+            obstacle_from_dict(o, f"obstacles[{k}]") for k, o in enumerate(self.obstacles or ())
+        )
+        self.clearance = real(self.clearance, "clearance", at_least=0.0, noun="distance", unit=" [m]")
+        pairs = []
+        for pair in self.self_collision or ():
+            if isinstance(pair, str) or len(pair) != 2 or not all(isinstance(p, str) for p in pair):
+                raise InvalidInputError(f"a self-collision pair must be two link names, got {pair!r}")
+            pairs.append((pair[0], pair[1]))
+        self.self_collision = tuple(pairs)

@@ -1,0 +1,281 @@
+"""The result of a plan (in the spirit of scipy's ``OptimizeResult``), its status and its file.
+
+JSON trajectory file, schema version 1, units radians / seconds / newton metres ([m],
+[N] for prismatic joints); every per-joint list is in ``joints`` order:
+
+    format        "fourier-planner trajectory"
+    version       1
+    robot         robot spec: "two-link", an example-robot-data name or a URDF path
+    joints        planned joint names (n)
+    t0, tf        initial and final time [s]
+    cost          performance index at the solution (effort: [N^2 m^2 s])
+    initial_cost  the cubic initial guess's cost
+    success, status, message, method, iterations, evaluations, solve_time_s
+    cost_terms    {name: value}; margins: {constraint: worst margin on the dense grid}
+    parameters    closed form: terms K, q0 qd0 qdd0 qf qdf qddf (n each), a b (n x K)
+    t             N sample times [s]
+    q qd qdd tau  N rows of n values: [rad], [rad/s], [rad/s^2], [N m]
+    extra         free-form additions (e.g. simulated motion), may be absent
+
+Loading rebuilds the closed-form trajectory from ``parameters``, so it is reproduced
+exactly at any time, not only at the samples. Non-finite numbers are written as null.
+Drawing a Result is :mod:`planner.viz`'s job (``planner.viz.write_html``/``replay``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import Enum
+from pathlib import Path
+
+import numpy as np
+
+from planner._files import read_json, to_json, write_json_atomic
+from planner.exceptions import InvalidInputError, SolveError
+from planner.model.basis import Trajectory
+
+FORMAT = "fourier-planner trajectory"
+VERSION = 1
+
+
+class Status(str, Enum):
+    """How a plan ended; str-valued, so JSON files and CLI output carry the plain strings."""
+
+    SUCCESS = "success"
+    MAX_ITERATIONS = "max_iterations"
+    CONSTRAINT_VIOLATED = "constraint_violated"
+    INFEASIBLE = "infeasible"
+    FAILED = "failed"
+
+    __str__ = str.__str__  # f"{status}" is "success", not "Status.SUCCESS"
+    __format__ = str.__format__
+
+    @property
+    def meaning(self) -> str:
+        """One line on what the status means."""
+        return STATUSES[self.value]
+
+
+# Status values: "success" is the only one with success=True.
+STATUSES = {
+    "success": "converged and every constraint holds on the dense check grid",
+    "max_iterations": "the iteration limit was reached before convergence",
+    "constraint_violated": "a constraint is violated beyond tolerance on the dense check grid",
+    "infeasible": "the solver found no point that satisfies the constraints",
+    "failed": "the solver stopped without converging",
+}
+
+
+def as_status(value: object) -> Status | str:
+    """The Status of a stored string; an unknown string (a newer file) is kept as it is."""
+    try:
+        return Status(str(value))
+    except ValueError:
+        return str(value)
+
+
+@dataclass
+class Result:
+    """A planned trajectory and how it was found.
+
+    Sampled arrays are (N, n) in ``joints`` order: ``q`` [rad], ``qd`` [rad/s],
+    ``qdd`` [rad/s^2], ``tau`` [N m] at times ``t`` [s]. ``trajectory`` is the
+    closed form, evaluable at any time. ``cost`` and ``initial_cost`` (the cubic
+    guess) are in the cost's unit (effort: [N^2 m^2 s]).
+    """
+
+    robot: str
+    joints: tuple[str, ...]
+    trajectory: Trajectory
+    cost: float
+    initial_cost: float
+    success: bool
+    status: Status | str
+    message: str
+    method: str
+    nit: int
+    nfev: int
+    solve_time_s: float
+    x: np.ndarray
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    tau: np.ndarray
+    cost_terms: dict[str, float] = field(default_factory=dict)
+    margins: dict[str, float] = field(default_factory=dict)
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def tf(self) -> float:
+        """Final time [s]."""
+        return self.trajectory.tf
+
+    @property
+    def improvement(self) -> float:
+        """initial_cost / cost: how many times cheaper than the cubic guess."""
+        return self.initial_cost / self.cost if self.cost > 0 else np.inf
+
+    def raise_for_status(self) -> None:
+        """Raise SolveError unless the plan succeeded."""
+        if not self.success:
+            raise SolveError(f"plan {self.status}: {self.message}", str(self.status))
+
+    def summary(self) -> str:
+        """A few human-readable lines."""
+        lines = [
+            f"robot {self.robot}, joints {', '.join(self.joints)}",
+            f"status {self.status} ({self.message})",
+            f"cost {self.cost:.6g} (cubic guess {self.initial_cost:.6g}), tf {self.tf:.6g} s",
+            f"method {self.method}, {self.nit} iterations, {self.nfev} evaluations, "
+            f"{self.solve_time_s * 1e3:.1f} ms",
+        ]
+        for name, m in self.margins.items():
+            lines.append(f"worst margin {name}: {m:.3g}")
+        return "\n".join(lines)
+
+    def summary_dict(self) -> dict:
+        """The one JSON summary of a plan (``fourier-plan plan --json``), JSON-safe."""
+        return to_json(
+            {
+                "robot": self.robot,
+                "joints": list(self.joints),
+                "cost": self.cost,
+                "initial_cost": self.initial_cost,
+                "tf": self.tf,
+                "status": self.status,
+                "success": self.success,
+                "message": self.message,
+                "method": self.method,
+                "iterations": self.nit,
+                "evaluations": self.nfev,
+                "solve_time_s": self.solve_time_s,
+                "margins": self.margins,
+                "cost_terms": self.cost_terms,
+            }
+        )
+
+    # -- the trajectory file ----------------------------------------------------------------
+    def to_dict(self) -> dict:
+        """The JSON document of the trajectory file (see the module docstring for the schema)."""
+        tr = self.trajectory
+        return to_json(
+            {
+                "format": FORMAT,
+                "version": VERSION,
+                "robot": self.robot,
+                "joints": list(self.joints),
+                "t0": tr.t0,
+                "tf": tr.tf,
+                "cost": self.cost,
+                "initial_cost": self.initial_cost,
+                "success": self.success,
+                "status": self.status,
+                "message": self.message,
+                "method": self.method,
+                "iterations": self.nit,
+                "evaluations": self.nfev,
+                "solve_time_s": self.solve_time_s,
+                "cost_terms": self.cost_terms,
+                "margins": self.margins,
+                "parameters": {
+                    "terms": tr.fourier_terms,
+                    "q0": tr.q0,
+                    "qd0": tr.qd0,
+                    "qdd0": tr.qdd0,
+                    "qf": tr.qf,
+                    "qdf": tr.qdf,
+                    "qddf": tr.qddf,
+                    "a": np.asarray(tr.a).reshape(tr.n, tr.fourier_terms),
+                    "b": np.asarray(tr.b).reshape(tr.n, tr.fourier_terms),
+                },
+                "t": self.t,
+                "q": self.q,
+                "qd": self.qd,
+                "qdd": self.qdd,
+                "tau": self.tau,
+                "x": self.x,
+                "extra": self.extra,
+            }
+        )
+
+    def save(self, path: str | Path) -> None:
+        """Write the JSON trajectory file, atomically."""
+        write_json_atomic(self.to_dict(), path)
+
+    @classmethod
+    def from_dict(cls, doc: dict) -> Result:
+        """A Result from a checked trajectory document (see :func:`load_document`)."""
+        traj = trajectory_from_dict(doc)
+        n = traj.n
+
+        def rows(key: str) -> np.ndarray:
+            return _array(doc, key).reshape(-1, n)
+
+        margins = {k: (np.inf if v is None else float(v)) for k, v in doc.get("margins", {}).items()}
+        return cls(
+            robot=doc["robot"],
+            joints=tuple(doc["joints"]),
+            trajectory=traj,
+            cost=float(doc["cost"]),
+            initial_cost=float(doc["initial_cost"]),
+            success=bool(doc["success"]),
+            status=as_status(doc["status"]),
+            message=str(doc.get("message", "")),
+            method=str(doc.get("method", "")),
+            nit=int(doc.get("iterations", 0)),
+            nfev=int(doc.get("evaluations", 0)),
+            solve_time_s=float(doc.get("solve_time_s", 0.0)),
+            x=np.asarray(doc.get("x", []), dtype=float),
+            t=_array(doc, "t"),
+            q=rows("q"),
+            qd=rows("qd"),
+            qdd=rows("qdd"),
+            tau=rows("tau"),
+            cost_terms={k: float(v) for k, v in doc.get("cost_terms", {}).items()},
+            margins=margins,
+            extra=dict(doc.get("extra", {})),
+        )
+
+    @classmethod
+    def load(cls, path: str | Path) -> Result:
+        """Load a JSON trajectory file back into a Result with its exact closed form."""
+        return cls.from_dict(load_document(path))
+
+
+def _array(doc: dict, key: str, shape: tuple[int, ...] | None = None) -> np.ndarray:
+    try:
+        arr = np.array(doc[key], dtype=float)  # null (non-finite) reads back as nan
+    except KeyError:
+        raise InvalidInputError(f"trajectory file lacks '{key}'") from None
+    except (TypeError, ValueError):
+        raise InvalidInputError(f"trajectory file field '{key}' is not numeric") from None
+    if shape is not None and arr.shape != shape:
+        raise InvalidInputError(f"trajectory file field '{key}' has shape {arr.shape}, expected {shape}")
+    return arr
+
+
+def trajectory_from_dict(doc: dict) -> Trajectory:
+    """The closed-form Trajectory of a trajectory document."""
+    try:
+        par = doc["parameters"]
+        n, K = len(doc["joints"]), int(par["terms"])
+        t0, tf = float(doc["t0"]), float(doc["tf"])
+    except (KeyError, TypeError, ValueError):
+        raise InvalidInputError("trajectory file lacks joints, t0, tf or parameters.terms") from None
+    vecs = {k: _array(par, k, (n,)) for k in ("q0", "qd0", "qdd0", "qf", "qdf", "qddf")}
+    a = _array(par, "a").reshape(n, K)
+    b = _array(par, "b").reshape(n, K)
+    return Trajectory(
+        t0, tf, vecs["q0"], vecs["qd0"], vecs["qdd0"], vecs["qf"], vecs["qdf"], vecs["qddf"], a, b
+    )
+
+
+def load_document(path: str | Path) -> dict:
+    """Read and check the JSON of a trajectory file."""
+    doc = read_json(path, "trajectory file")
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
+        raise InvalidInputError(f"'{path}' is not a fourier-planner trajectory file")
+    if doc.get("version") != VERSION:
+        raise InvalidInputError(f"'{path}' has version {doc.get('version')!r}; this library reads {VERSION}")
+    return doc

@@ -1,0 +1,119 @@
+"""Bounds on a sampled quantity (positions, rates, torques) as margins g(x) >= 0 at every sample."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.nlp.path import UNITS, PathConstraint
+from planner.nlp.program import Samples
+
+SCREEN_FRACTION = 0.1  # a row joins the NLP once its margin is below this share of the span
+
+
+@dataclass(frozen=True)
+class SampleBounds(PathConstraint):
+    """lower_i <= quantity_i(t) <= upper_i at every sample, for finite bounds only.
+
+    ``quantity`` is one of q, qd, qdd, qddd, tau. Samples whose value the boundary
+    conditions fix (``fixed_start``/``fixed_end``) are left out of the solver's
+    rows, because no decision variable can move them; the dense check reads them.
+    ``tolerance`` is the violation [quantity's unit] accepted on the dense grid.
+    ``joints`` (names) only serve messages.
+    """
+
+    name: str
+    quantity: str
+    lower: np.ndarray
+    upper: np.ndarray
+    fixed_start: bool = False
+    fixed_end: bool = False
+    tolerance: float = 1e-6
+    joints: tuple[str, ...] = ()
+
+    @property
+    def needs_dynamics(self) -> bool:
+        """True when the constraint reads torques (RNEA) rather than kinematics only."""
+        return self.quantity == "tau"
+
+    @property
+    def screened(self) -> bool:
+        """Only torque rows are screened: kinematic bounds are affine in x (fixed tf) and cheap,
+        and keeping all their rows stops near-inertialess joints from running wild in a round.
+        """
+        return self.quantity == "tau"
+
+    @property
+    def unit(self) -> str:  # type: ignore[override]
+        """Unit of the bounded quantity."""
+        return UNITS.get(self.quantity, "")
+
+    @property
+    def columns(self) -> int:
+        """Number of (joint, side) columns with a finite bound."""
+        return int(np.isfinite(self.lower).sum() + np.isfinite(self.upper).sum())
+
+    def margin_matrix(self, smp: Samples, solver: bool = False) -> np.ndarray:
+        """Margins (N, columns): value - lower for finite lowers, then upper - value."""
+        v = smp.value(self.quantity)[self._rows(smp, solver)]
+        lo, hi = np.isfinite(self.lower), np.isfinite(self.upper)
+        return np.hstack([v[:, lo] - self.lower[lo], self.upper[hi] - v[:, hi]])
+
+    def jacobian(self, smp: Samples, active: np.ndarray | None = None) -> np.ndarray:
+        """d margins / dx, (rows, nx), in the order of :meth:`margins`."""
+        jac = smp.jacobian(self.quantity)[self._rows(smp, True)]
+        lo, hi = np.isfinite(self.lower), np.isfinite(self.upper)
+        full = np.concatenate([jac[:, lo], -jac[:, hi]], axis=1)  # (N, columns, nx)
+        return full.reshape(-1, jac.shape[2]) if active is None else full[active]
+
+    def screen(self, smp: Samples) -> np.ndarray:
+        """Solver rows worth keeping, (rows, columns) mask: margin below a share of the span."""
+        lo, hi = np.isfinite(self.lower), np.isfinite(self.upper)
+        span = np.where(lo & hi, self.upper - self.lower, np.nan)
+        one_sided = np.maximum(np.abs(np.where(lo, self.lower, self.upper)), 1.0)
+        span = np.where(np.isnan(span) | (span <= 0), one_sided, span)
+        distance = SCREEN_FRACTION * np.concatenate([span[lo], span[hi]])
+        return self.margin_matrix(smp, solver=True) < distance[None, :]
+
+    def column_scale(self) -> np.ndarray:
+        """Size of each bound (at least 1e-3), lower bounds first like the columns."""
+        lo, hi = np.isfinite(self.lower), np.isfinite(self.upper)
+        return np.maximum(np.abs(np.concatenate([self.lower[lo], self.upper[hi]])), 1e-3)
+
+    def _column_joint(self, column: int) -> tuple[int, str]:
+        lo, hi = np.flatnonzero(np.isfinite(self.lower)), np.flatnonzero(np.isfinite(self.upper))
+        return (int(lo[column]), "lower") if column < lo.size else (int(hi[column - lo.size]), "upper")
+
+    def column_label(self, column: int) -> str:
+        """The joint (by name when known) and which side of its bound."""
+        joint, side = self._column_joint(column)
+        name = self.joints[joint] if joint < len(self.joints) else f"#{joint}"
+        return f"joint {name} ({side} bound)"
+
+    def describe(self, smp: Samples) -> str:
+        """E.g. 'torque_limits: |tau| exceeds the limit by up to 12.3 N m at joint shoulder_lift_joint'."""
+        m = self.margin_matrix(smp)
+        row, col = np.unravel_index(int(np.argmin(m)), m.shape)
+        joint, side = self._column_joint(int(col))
+        name = self.joints[joint] if joint < len(self.joints) else f"#{joint}"
+        symmetric = np.isfinite(self.lower[joint]) and np.isclose(-self.lower[joint], self.upper[joint])
+        what = (
+            f"|{self.quantity}| exceeds the limit"
+            if symmetric
+            else f"{self.quantity} leaves its {side} bound"
+        )
+        return (
+            f"{self.name}: {what} by up to {-m[row, col]:.3g} {self.unit} at joint {name} "
+            f"(t = {smp.t[row]:.3g} s)"
+        )
+
+    def severity(self, smp: Samples) -> float:
+        """Worst violation relative to the size of the violated bound."""
+        m = self.margin_matrix(smp)
+        if m.size == 0:
+            return -np.inf
+        bounds = np.abs(
+            np.concatenate([self.lower[np.isfinite(self.lower)], self.upper[np.isfinite(self.upper)]])
+        )
+        return float(np.max(-m / np.maximum(bounds, 1e-3)[None, :]))

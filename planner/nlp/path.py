@@ -1,0 +1,129 @@
+"""Constraints as margins g(x) >= 0 on the samples, one small class per kind.
+
+A margin is in the constrained quantity's own unit (e.g. [rad] for positions, [N m]
+for torques, [m] for obstacle distances): positive means satisfied, negative is the
+violation. The same code computes margins on the solver's samples and on the dense
+check grid, so the check reads the closed form between samples, not the solver's
+view of it.
+
+Each constraint has columns (a joint and side of a bound, a pair of bodies) and each
+sample a row; the solver may screen out entries far from active (``active`` masks,
+(rows, columns)) to keep the NLP small; the dense check always reads them all.
+:class:`PathConstraint` holds what every kind shares (worst margins, dense-grid
+exchange points, messages).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planner.nlp.program import Samples
+
+UNITS = {"q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "qddd": "rad/s^3", "tau": "N m"}
+
+
+class PathConstraint:
+    """Margins (N, columns) >= 0 along the path; subclasses give the matrix, its Jacobian, a screen.
+
+    Subclasses set ``name``, ``tolerance`` (violation accepted on the dense grid, in
+    the margin's unit), ``fixed_start``/``fixed_end`` (boundary samples no decision
+    variable can move: left out of the solver's rows) and ``needs_dynamics``.
+    """
+
+    name: str
+    tolerance: float
+    fixed_start: bool
+    fixed_end: bool
+    unit: str = ""
+
+    @property
+    def needs_dynamics(self) -> bool:
+        """True when the constraint reads torques (RNEA) rather than kinematics only."""
+        return False
+
+    @property
+    def screened(self) -> bool:
+        """True when the solver gets only the rows :meth:`screen` keeps; False: every row."""
+        return True
+
+    @property
+    def columns(self) -> int:
+        """Number of columns."""
+        raise NotImplementedError
+
+    def _rows(self, smp: Samples, solver: bool) -> slice:
+        start = 1 if (solver and self.fixed_start) else 0
+        stop = len(smp.s) - (1 if (solver and self.fixed_end) else 0)
+        return slice(start, stop)
+
+    def margin_matrix(self, smp: Samples, solver: bool = False) -> np.ndarray:
+        """Margins (N, columns); without the fixed boundary rows when ``solver``."""
+        raise NotImplementedError
+
+    def margins(self, smp: Samples, active: np.ndarray | None = None) -> np.ndarray:
+        """Solver rows: margins at the used samples, of the ``active`` (row, column) entries."""
+        m = self.margin_matrix(smp, solver=True)
+        return m.ravel() if active is None else m[active]
+
+    def jacobian(self, smp: Samples, active: np.ndarray | None = None) -> np.ndarray:
+        """d margins / dx, (rows, nx), in the order of :meth:`margins`."""
+        raise NotImplementedError
+
+    def screen(self, smp: Samples) -> np.ndarray:
+        """Solver entries (rows, columns) worth keeping at the trajectory ``smp`` samples.
+
+        SLSQP's cost grows fast with the number of inequality rows, and rows far from
+        their bound cannot become active within a round; any row the screen leaves
+        out is still checked on the dense grid and joins the next round if violated.
+        """
+        raise NotImplementedError
+
+    def column_scale(self) -> np.ndarray:
+        """Typical size (columns,) of each column's margin, in its unit: 1 unless overridden."""
+        return np.ones(self.columns)
+
+    def worst_columns(self, smp: Samples) -> np.ndarray:
+        """Smallest margin of each column over every sample of ``smp``."""
+        m = self.margin_matrix(smp)
+        return m.min(axis=0) if m.size else np.full(self.columns, np.inf)
+
+    def worst(self, smp: Samples) -> float:
+        """Smallest margin over every sample, +inf when nothing is bounded."""
+        m = self.margin_matrix(smp)
+        return float(m.min()) if m.size else np.inf
+
+    def violation_points(self, smp: Samples, window: float = 0.0) -> np.ndarray:
+        """Normalised times around the local worst violations beyond ``tolerance``.
+
+        Used on the dense grid: every grid point within ``window`` of a local worst
+        violation becomes a constraint point (an exchange method for the
+        semi-infinite constraint), so the next solve certifies that stretch.
+        """
+        m = self.margin_matrix(smp)
+        if m.size == 0:
+            return np.empty(0)
+        pad = np.full((1, m.shape[1]), np.inf)
+        padded = np.vstack([pad, m, pad])
+        local_min = (m <= padded[:-2]) & (m <= padded[2:]) & (m < -self.tolerance)
+        worst = np.unique(smp.s[np.nonzero(local_min)[0]])
+        if worst.size == 0:
+            return worst
+        near = np.abs(smp.s[:, None] - worst[None, :]).min(axis=1) <= window + 1e-12
+        return smp.s[near]
+
+    def column_label(self, column: int) -> str:
+        """Where column ``column`` is, for messages (a joint, a pair of bodies)."""
+        return f"column {column}"
+
+    def describe(self, smp: Samples) -> str:
+        """One line on the worst violation in ``smp``: what, by how much, where, when."""
+        m = self.margin_matrix(smp)
+        row, col = np.unravel_index(int(np.argmin(m)), m.shape)
+        return (
+            f"{self.name}: violated by up to {-m[row, col]:.3g} {self.unit} at {self.column_label(col)} "
+            f"(t = {smp.t[row]:.3g} s)"
+        )
+
+    def severity(self, smp: Samples) -> float:
+        """Violation relative to the constraint's scale, to rank constraints in messages."""
+        return -self.worst(smp)

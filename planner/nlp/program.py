@@ -1,0 +1,258 @@
+"""From a Problem to a nonlinear program: decision vector <-> trajectory, and samples.
+
+Decision vector layout (joint-major, then time):
+
+    x = [z_0, ..., z_{n-1}, tf?],  z_i = [qdd0_i?, qddf_i?, qf_i?, a_i1..a_iK, b_i1..b_iK]
+
+where ``?`` marks entries present only when free: boundary accelerations unless
+fixed, the final configuration qf for an end-effector goal (it fills row 3 of the
+coefficient vector y, see :mod:`planner.model.basis`), the final time if free. For a fixed
+final time the samples of q, qd, qdd, qddd are affine in x (the basis matrices are
+kept), and the tf column of every Jacobian is differentiated analytically, so no
+finite differences are used.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.dynamics.inverse import inverse_dynamics, inverse_dynamics_derivatives, simpson_weights
+from planner.dynamics.kinematics import IKResult, inverse_kinematics
+from planner.model.basis import MAX_ORDER, Trajectory, basis_matrices
+from planner.model.problem import Problem
+
+QUANTITIES = ("q", "qd", "qdd", "qddd")
+
+
+def event_instants(problem: Problem) -> np.ndarray:
+    """Normalised instants at which equality constraints are evaluated (sorted, unique)."""
+    T = problem.tf - problem.t0
+    s = [(v.time - problem.t0) / T for v in problem.via_points]
+    if problem.goal is not None:
+        s.append(1.0)
+    return np.unique(np.asarray(s, dtype=float))
+
+
+@dataclass(frozen=True)
+class Samples:
+    """Trajectory, torques and (optionally) their Jacobians at normalised times ``s``.
+
+    Values are (N, n); Jacobians ``d<name>`` are (N, n, nx) with respect to the
+    decision vector, or None when derivatives were not requested.
+    """
+
+    s: np.ndarray
+    t: np.ndarray
+    duration: float
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    qddd: np.ndarray
+    tau: np.ndarray | None
+    dq: np.ndarray | None = None
+    dqd: np.ndarray | None = None
+    dqdd: np.ndarray | None = None
+    dqddd: np.ndarray | None = None
+    dtau: np.ndarray | None = None
+
+    def value(self, name: str) -> np.ndarray:
+        """Samples of ``q``, ``qd``, ``qdd``, ``qddd`` or ``tau``."""
+        value = getattr(self, name)
+        if value is None:
+            raise ValueError(f"samples were evaluated without {name}")
+        return value
+
+    def jacobian(self, name: str) -> np.ndarray:
+        """Jacobian (N, n, nx) of ``value(name)``."""
+        jac = getattr(self, "d" + name)
+        if jac is None:
+            raise ValueError("samples were evaluated without derivatives")
+        return jac
+
+
+class NLP:
+    """The nonlinear program of a Problem: evaluates samples and Jacobians at x.
+
+    Creates one ``pinocchio.Data`` and the basis matrices once; every evaluation
+    reuses them. Grids: ``"samples"`` (cost quadrature and constraints),
+    ``"constraints"`` (the samples plus ``extra_s``, points added where a dense check
+    found a violation), ``"dense"`` (the check grid, ``check_factor`` x finer) and
+    ``"events"`` (the instants of the goal and via points, if any).
+    """
+
+    def __init__(self, problem: Problem, extra_s: np.ndarray = ()) -> None:
+        self.problem = problem
+        p = problem
+        self.n = p.n
+        self.fourier_terms = p.terms  # K, called "terms" on the Problem
+        self.free_qdd0 = p.qdd0 is None
+        self.free_qddf = p.qddf is None
+        self.free_time = p.free_time
+        self.free_final = p.free_final
+        self.nz = int(self.free_qdd0) + int(self.free_qddf) + int(self.free_final) + 2 * p.terms
+        self.nx = self.n * self.nz + int(self.free_time)
+        self.data = p.robot.model.createData()
+        self.weights = simpson_weights(p.samples)
+        self.grid = np.linspace(0.0, 1.0, p.samples)
+        self.dense_grid = np.linspace(0.0, 1.0, (p.samples - 1) * p.check_factor + 1)
+        extra = np.unique(np.clip(np.asarray(extra_s, dtype=float).ravel(), 0.0, 1.0))
+        self.extra_s = np.setdiff1d(extra, self.grid)
+        self._grids = {"samples": self.grid, "dense": self.dense_grid}
+        if self.extra_s.size:
+            self._grids["constraints"] = np.union1d(self.grid, self.extra_s)
+        self.event_s = event_instants(p)
+        if self.event_s.size:
+            self._grids["events"] = self.event_s
+        self._bases = {
+            name: [basis_matrices(g, p.terms, m) for m in range(MAX_ORDER + 1)]
+            for name, g in self._grids.items()
+        }
+        # Rows of the coefficient vector y that the free variables of one joint fill.
+        rows = ([2] if self.free_qdd0 else []) + ([5] if self.free_qddf else [])
+        self._accel_rows = rows
+        rows = rows + ([3] if self.free_final else [])
+        self._z_rows = np.array(rows + list(range(6, 6 + 2 * p.terms)), dtype=int)
+        self._cache: dict[str, tuple[bytes, Samples]] = {}
+        self._ik: IKResult | None = None
+
+    def with_extra_points(self, s: np.ndarray) -> NLP:
+        """The same NLP with constraints also enforced at normalised times ``s``."""
+        return NLP(self.problem, np.concatenate([self.extra_s, np.asarray(s, dtype=float)]))
+
+    # -- decision vector -------------------------------------------------------
+    def bounds(self) -> list[tuple[float | None, float | None]]:
+        """Simple bounds on x: only the final time is bounded."""
+        b: list[tuple[float | None, float | None]] = [(None, None)] * (self.n * self.nz)
+        if self.free_time:
+            lo, hi = self.problem.tf_range
+            b.append((lo, None if not np.isfinite(hi) else hi))
+        return b
+
+    def tf(self, x: np.ndarray) -> float:
+        """Final time [s] encoded by x."""
+        return float(x[-1]) if self.free_time else float(self.problem.tf)
+
+    def trajectory(self, x: np.ndarray) -> Trajectory:
+        """The closed-form trajectory encoded by x."""
+        p = self.problem
+        z = np.asarray(x[: self.n * self.nz]).reshape(self.n, self.nz)
+        col = 0
+        qdd0 = p.qdd0 if not self.free_qdd0 else z[:, col]
+        col += int(self.free_qdd0)
+        qddf = p.qddf if not self.free_qddf else z[:, col]
+        col += int(self.free_qddf)
+        qf = p.qf if not self.free_final else z[:, col]
+        col += int(self.free_final)
+        K = self.fourier_terms
+        a, b = z[:, col : col + K], z[:, col + K : col + 2 * K]
+        return Trajectory(p.t0, self.tf(x), p.q0, p.qd0, qdd0, qf, p.qdf, qddf, a, b)
+
+    def pack(self, traj: Trajectory) -> np.ndarray:
+        """Decision vector of a trajectory with this problem's boundary states."""
+        parts = []
+        if self.free_qdd0:
+            parts.append(traj.qdd0[:, None])
+        if self.free_qddf:
+            parts.append(traj.qddf[:, None])
+        if self.free_final:
+            parts.append(np.asarray(traj.qf)[:, None])
+        parts += [np.asarray(traj.a).reshape(self.n, -1), np.asarray(traj.b).reshape(self.n, -1)]
+        x = np.hstack(parts).reshape(-1)
+        return np.append(x, traj.tf) if self.free_time else x
+
+    def final_configuration_guess(self) -> IKResult:
+        """Inverse kinematics of the goal: the initial guess of a free final configuration.
+
+        Starts from ``qf`` if given, else the preferred ``posture``, else ``q0``, so
+        the motion found is near the posture the user had in mind. Computed once.
+        """
+        if self._ik is None:
+            p = self.problem
+            seed = next(v for v in (p.qf, p.posture, p.q0) if v is not None)
+            g = p.goal
+            self._ik = inverse_kinematics(p.robot, g.frame, g.position, g.rotation, seed)
+        return self._ik
+
+    def initial_guess(self) -> np.ndarray:
+        """The cubic-polynomial trajectory (paper's initial guess) as a decision vector.
+
+        For an end-effector goal the cubic ends at the inverse-kinematics solution.
+        """
+        p = self.problem
+        qf = self.final_configuration_guess().q if self.free_final else p.qf
+        cubic = Trajectory.cubic(p.t0, p.tf, p.q0, qf, p.qd0, p.qdf, p.terms)
+        if not self.free_qdd0 or not self.free_qddf:
+            # Fixed accelerations replace the cubic's own; the quintic absorbs them.
+            cubic = Trajectory(
+                cubic.t0, cubic.tf, cubic.q0, cubic.qd0,
+                cubic.qdd0 if self.free_qdd0 else p.qdd0,
+                cubic.qf, cubic.qdf,
+                cubic.qddf if self.free_qddf else p.qddf,
+                cubic.a, cubic.b,
+            )  # fmt: skip
+        return self.pack(cubic)
+
+    # -- evaluation --------------------------------------------------------------
+    def evaluate(
+        self, x: np.ndarray, derivatives: bool = True, grid: str = "samples", dynamics: bool = True
+    ) -> Samples:
+        """Samples of the trajectory (and torques if ``dynamics``) at x.
+
+        Jacobians are included if ``derivatives``. The last evaluation on each grid
+        is cached, so the cost and every constraint at the same x share one RNEA
+        sweep; kinematic-only constraints skip RNEA altogether.
+        """
+        if grid == "constraints" and grid not in self._grids:
+            grid = "samples"
+        x = np.asarray(x, dtype=float)
+        key = x.tobytes()
+        cached = self._cache.get(grid)
+        if cached is not None and cached[0] == key:
+            smp = cached[1]
+            if (smp.dq is not None or not derivatives) and (smp.tau is not None or not dynamics):
+                return smp
+        out = self._evaluate(x, derivatives, grid, dynamics)
+        self._cache[grid] = (key, out)
+        return out
+
+    def _evaluate(self, x: np.ndarray, derivatives: bool, grid: str, dynamics: bool) -> Samples:
+        p, robot = self.problem, self.problem.robot
+        bases = self._bases[grid]
+        s = self._grids[grid]
+        traj = self.trajectory(x)
+        T = traj.duration
+        Y = traj.coefficients()  # (6 + 2K, n)
+        values = [bases[m] @ Y / T**m for m in range(MAX_ORDER + 1)]
+        t = p.t0 + T * s
+        if not derivatives:
+            tau = inverse_dynamics(robot, self.data, *values[:3]) if dynamics else None
+            return Samples(s, t, T, *values, tau)
+        # E maps one joint's free variables z_i to its coefficient column y_i.
+        E = np.zeros((6 + 2 * self.fourier_terms, self.nz))
+        E[self._z_rows, np.arange(self.nz)] = 1.0
+        E[self._accel_rows, np.arange(len(self._accel_rows))] = T**2
+        N, n = values[0].shape
+        eye = np.eye(n)
+        jacs = []
+        if self.free_time:
+            dY = np.zeros_like(Y)  # dY/dT at fixed free variables
+            dY[1], dY[4] = traj.qd0, traj.qdf
+            dY[2], dY[5] = 2 * T * traj.qdd0, 2 * T * traj.qddf
+        for m in range(MAX_ORDER + 1):
+            D = bases[m] @ E / T**m  # (N, nz): same for every joint
+            jac = np.einsum("jk,il->jilk", D, eye).reshape(N, n, n * self.nz)
+            if self.free_time:
+                dT = bases[m] @ dY / T**m - m * values[m] / T
+                jac = np.concatenate([jac, dT[:, :, None]], axis=2)
+            jacs.append(jac)
+        if not dynamics:
+            return Samples(s, t, T, *values, None, *jacs, None)
+        tau, a_q, a_v, mass = inverse_dynamics_derivatives(robot, self.data, *values[:3])
+        dtau = a_q @ jacs[0] + a_v @ jacs[1] + mass @ jacs[2]
+        return Samples(s, t, T, *values, tau, *jacs, dtau)
+
+    def integrate(self, integrand: np.ndarray, duration: float) -> float:
+        """Composite Simpson integral over [t0, tf] of samples (N,) on the sample grid."""
+        return float(duration * self.weights @ integrand)

@@ -1,0 +1,95 @@
+"""Result assembly: from the final outcome of a solve to the public :class:`planner.Result`.
+
+The status is the back-end's, overruled by the dense check: a solver "success" that
+fails it becomes "constraint_violated"; a failure that phase 1 proved infeasible
+becomes "infeasible" with phase 1's diagnosis as the message.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.model.problem import Problem
+from planner.model.result import Result, Status
+from planner.nlp.program import NLP
+from planner.solvers.certify import margins, ranked
+from planner.solvers.outcome import Outcome, SolveContext
+
+
+@dataclass(frozen=True)
+class Timing:
+    """The cubic guess's cost (the cost's unit) and the solve's wall time [s]."""
+
+    initial_cost: float
+    elapsed_s: float
+
+
+def final_status(outcome: Outcome, violated: list) -> tuple[Status, str]:
+    """The Result's status and message from the outcome and the dense check's violations."""
+    status, message = outcome.status, str(outcome.message)
+    detail = "; ".join(v.text for v in violated)
+    if violated and status == Status.SUCCESS:
+        return Status.CONSTRAINT_VIOLATED, f"{detail} (on the dense check grid)"
+    if violated and outcome.diagnosis:  # phase 1 found no feasible trajectory
+        return Status.INFEASIBLE, outcome.diagnosis
+    if violated:  # no evidence of infeasibility (e.g. Nelder-Mead): the solver's own status
+        return status, f"{detail} (solver stopped: {message})"
+    if status == Status.INFEASIBLE:  # the solver gave up, yet its last point meets every constraint
+        return Status.FAILED, message
+    return status, message
+
+
+def result(problem: Problem, nlp: NLP, ctx: SolveContext, outcome: Outcome, timing: Timing) -> Result:
+    """The Result of ``outcome`` (x on ``nlp``, the program with any refinement points)."""
+    x = np.asarray(outcome.x, dtype=float)
+    smp = nlp.evaluate(x, derivatives=False)
+    cost_terms = {c.name: c.value(nlp, smp) for c in ctx.costs}
+    worst = margins(nlp, x, ctx.constraints, ctx.equalities)
+    status, message = final_status(outcome, ranked(nlp, x, ctx.constraints, ctx.equalities))
+    extra: dict = {"constraint_points_added": int(nlp.extra_s.size)}
+    extra.update(_extra(problem, nlp, ctx.constraints))
+    return Result(
+        robot=problem.robot.source or problem.robot.name,
+        joints=problem.robot.joints,
+        trajectory=nlp.trajectory(x),
+        cost=float(sum(cost_terms.values())),
+        initial_cost=float(timing.initial_cost),
+        success=status == Status.SUCCESS,
+        status=status,
+        message=message,
+        method=ctx.options.method,
+        nit=int(outcome.nit),
+        nfev=int(outcome.nfev),
+        solve_time_s=timing.elapsed_s,
+        x=x,
+        t=smp.t,
+        q=smp.q,
+        qd=smp.qd,
+        qdd=smp.qdd,
+        tau=smp.tau,
+        cost_terms=cost_terms,
+        margins=worst,
+        extra=extra,
+    )
+
+
+def _extra(problem: Problem, nlp: NLP, constraints: list) -> dict:
+    """What the replay/plot tools and the user need besides the trajectory (see planner.viz.overlays)."""
+    extra: dict = {}
+    if nlp.problem.samples != problem.samples:
+        extra["samples"] = nlp.problem.samples
+    if problem.obstacles:
+        extra["obstacles"] = [o.to_dict() for o in problem.obstacles]
+        extra["clearance"] = problem.clearance
+    scenes = [c.scene for c in constraints if hasattr(c, "scene")]
+    if scenes:
+        extra["collision_geometry"] = scenes[0].geometry_source
+    if problem.goal is not None:
+        extra["frame"] = problem.goal.frame
+        extra["goal"] = problem.goal.to_dict()
+        ik = nlp.final_configuration_guess()
+        extra["ik"] = {"converged": ik.converged, "position_error_m": ik.position_error,
+                       "orientation_error_rad": ik.orientation_error, "q": ik.q}  # fmt: skip
+    return extra

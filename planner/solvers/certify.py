@@ -1,0 +1,129 @@
+"""Certification on the dense grid (the one dense check, shared with mismatch) and refinement.
+
+Inequality constraints are enforced at the samples, then checked on a grid
+``check_factor`` x denser, evaluated from the closed form. Where the check finds a
+violation between samples, those instants join the constraint points and the solve
+resumes (:func:`refined`, ``refine`` rounds at most).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from planner.model.result import Status
+from planner.nlp.program import NLP
+from planner.solvers.common import Objective, needs_dynamics
+from planner.solvers.outcome import Options, Outcome, Round, SolveContext
+
+Backend = Callable[[Round, np.ndarray, Options], Outcome]
+
+
+@dataclass(frozen=True)
+class Violation:
+    """One constraint violated beyond its tolerance on the dense (or events) grid.
+
+    ``amount`` is the worst violation in the constraint's unit ([rad], [N m], [m], ...),
+    ``severity`` it relative to the constraint's scale (to rank them), ``text`` one line.
+    """
+
+    name: str
+    amount: float
+    severity: float
+    text: str
+
+
+def violations(nlp: NLP, x: np.ndarray, constraints: list, equalities: list = ()) -> list[Violation]:
+    """Every constraint violated beyond tolerance at x, in constraint order, then the equalities.
+
+    The dense check: inequality constraints on the dense grid, equalities at their instants.
+    """
+    dense = nlp.evaluate(x, derivatives=False, grid="dense", dynamics=needs_dynamics(constraints))
+    out = []
+    for c in constraints:
+        worst = c.worst(dense)
+        if worst < -c.tolerance:
+            out.append(Violation(c.name, -worst, c.severity(dense), c.describe(dense)))
+    if equalities:
+        events = nlp.evaluate(x, derivatives=False, grid="events", dynamics=False)
+        for e in equalities:
+            err = float(e.errors(events).max())
+            if err > e.tolerance:
+                out.append(Violation(e.name, err, err / (0.01 if e.unit == "m" else 0.1), e.describe(events)))
+    return out
+
+
+def ranked(nlp: NLP, x: np.ndarray, constraints: list, equalities: list = ()) -> list[Violation]:
+    """:func:`violations`, worst first (by severity)."""
+    return sorted(violations(nlp, x, constraints, equalities), key=lambda v: -v.severity)
+
+
+def margins(nlp: NLP, x: np.ndarray, constraints: list, equalities: list = ()) -> dict[str, float]:
+    """Worst margin of every constraint on the dense grid; an equality's is minus its largest error."""
+    dense = nlp.evaluate(x, derivatives=False, grid="dense", dynamics=needs_dynamics(constraints))
+    out = {c.name: c.worst(dense) for c in constraints}
+    if equalities:
+        events = nlp.evaluate(x, derivatives=False, grid="events", dynamics=False)
+        for e in equalities:  # [m] or [rad]
+            out[e.name] = -float(e.errors(events).max())
+    return out
+
+
+def refined(nlp: NLP, ctx: SolveContext, x: np.ndarray, backend: Backend) -> tuple[Outcome, NLP]:
+    """Solve, check on the dense grid, add the points around what fails, repeat.
+
+    Each round screens the solver rows of torque and distance constraints at its
+    starting point (rows near their bound only, see ``screen``, plus every row of a
+    column violated in an earlier round); kinematic limits keep every row (cheap,
+    and they stop a degenerate cost from carrying the motion far in one round);
+    after it, the dense check reads every row, and the grid points within one sample
+    interval of each local worst violation join the constraint points for the next
+    round. Returns the last outcome (its nit/nfev summed over the rounds) and the NLP
+    with the points added.
+    """
+    problem, constraints = nlp.problem, ctx.constraints
+    dynamics = needs_dynamics(constraints)
+    objective = Objective(nlp, ctx.costs, ctx.scale)
+    nit = nfev = 0
+    sticky = [np.zeros(c.columns, dtype=bool) for c in constraints]  # columns once violated
+    start = x
+    for round_ in range(ctx.options.refine + 1):
+        objective.nlp = nlp
+        rows = nlp.evaluate(x, derivatives=False, grid="constraints", dynamics=dynamics)
+        active = [
+            c.screen(rows) | k[None, :] if c.screened else None  # None: every row
+            for c, k in zip(constraints, sticky, strict=True)
+        ]
+        res = backend(Round(nlp, objective, constraints, ctx.equalities, active), x, ctx.options)
+        nit, nfev = nit + res.nit, nfev + res.nfev
+        x = np.asarray(res.x, dtype=float)
+        if res.status != Status.SUCCESS:
+            break
+        dense = nlp.evaluate(x, derivatives=False, grid="dense", dynamics=dynamics)
+        if round_ == ctx.options.refine or all(c.worst(dense) >= -c.tolerance for c in constraints):
+            break  # certified, or no round left to use new points in
+        # A column violated once keeps all its rows from now on: a degenerate cost (wrists
+        # with no inertia) would otherwise carry the motion past rows screened out anew.
+        # If the round violated a column the solver never saw, its end point may be far
+        # off (wild wrists) and a bad start for SLSQP: the next round starts where this
+        # one did, with that column in (the round's end point is not returned then:
+        # when rounds run out, ``res.x`` may still be the discarded one, and the dense
+        # check reports it).
+        unseen = False
+        for k, c, a in zip(sticky, constraints, active, strict=True):
+            violated = c.worst_columns(dense) < -c.tolerance
+            unseen |= a is not None and bool(np.any(violated & ~a.any(axis=0)))
+            k |= violated
+        if unseen:  # discard the round: its point, and the points its violations would add
+            x = start
+            continue
+        window = 1.0 / (problem.samples - 1)  # one sample interval either side
+        found = [c.violation_points(dense, window) for c in constraints]
+        points = np.setdiff1d(np.concatenate(found), nlp.extra_s)
+        if points.size:
+            nlp = nlp.with_extra_points(points)
+        start = x
+    res.nit, res.nfev = nit, nfev
+    return res, nlp

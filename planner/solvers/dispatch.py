@@ -1,0 +1,152 @@
+"""``solve(problem, method=...)``: build the NLP, run a back-end, certify, report.
+
+Methods (the METHODS registry, one module per back-end):
+    ``"slsqp"`` (default, :mod:`planner.solvers.slsqp`): SLSQP, exact gradients, whitened
+        variables; the NLP is small and dense: a few dozen iterations.
+    ``"trust-constr"`` (:mod:`planner.solvers.trust_constr`): trust-region interior point.
+    ``"nelder-mead"`` (:mod:`planner.solvers.nelder_mead`): the paper's simplex search,
+        constraints as quadratic penalties.
+
+Inequality constraints are enforced at the samples and certified on a dense grid
+(:mod:`planner.solvers.certify`: ``refine`` rounds of added points, then ``resample``
+doublings of the samples). Equality constraints (end-effector goal, via points) are
+"eq" constraints at their instants. A plan that fails the check is never "success".
+When the back-end stops at a point that violates a constraint, phase 1
+(:mod:`planner.solvers.feasibility`) tells "infeasible" from a feasible restart.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+
+from planner._checks import choice, positive_number, whole
+from planner.exceptions import InvalidInputError
+from planner.model.problem import Problem
+from planner.model.result import Result, Status
+from planner.nlp.assembly import problem_constraints, problem_costs, problem_equalities
+from planner.nlp.program import NLP
+from planner.solvers import nelder_mead, slsqp, trust_constr
+from planner.solvers.assemble import Timing, result
+from planner.solvers.certify import Backend, refined, violations
+from planner.solvers.feasibility import diagnose, least_violation, unmet_equalities
+from planner.solvers.outcome import Options, Outcome, SolveContext
+
+BACKENDS: dict[str, Backend] = {
+    "slsqp": slsqp.run,
+    "trust-constr": trust_constr.run,
+    "nelder-mead": nelder_mead.run,
+}
+METHODS = tuple(BACKENDS)
+
+
+def solve(
+    problem: Problem,
+    method: str = "slsqp",
+    *,
+    maxiter: int | None = None,
+    tol: float | None = None,
+    x0: np.ndarray | None = None,
+    refine: int = 5,
+    resample: int = 0,
+) -> Result:
+    """Plan the trajectory of ``problem``; never raises for non-convergence or infeasibility.
+
+    Args:
+        problem: what to plan.
+        method: one of ``METHODS``.
+        maxiter: iteration limit per round (default 500; Nelder-Mead 20000).
+        tol: convergence tolerance on the scaled cost (default 1e-12; Nelder-Mead 1e-10).
+        x0: initial decision vector; default the cubic polynomial trajectory (ending at
+            the inverse-kinematics solution for an end-effector goal).
+        refine: at most this many rounds of dense-grid refinement.
+        resample: if the dense check still fails after ``refine`` rounds, re-solve up to
+            this many times with the samples doubled (2N - 1), from the last solution.
+
+    Returns:
+        A Result; ``success`` is False, with ``status`` and ``message`` saying why,
+        when the solver did not converge, a constraint fails the dense check
+        ("constraint_violated"), or the solver stopped at a point that violates a
+        constraint ("infeasible", the message names the worst one and by how much).
+    """
+    options = check_options(method, maxiter, tol, refine, resample)
+    nlp = NLP(problem)
+    costs = problem_costs(problem)
+    constraints = problem_constraints(problem)
+    equalities = problem_equalities(problem)
+    start = time.perf_counter()
+    guess = nlp.initial_guess() if x0 is None else np.asarray(x0, dtype=float)
+    if guess.shape != (nlp.nx,) or not np.all(np.isfinite(guess)):
+        raise InvalidInputError(f"x0 must be {nlp.nx} finite numbers, got shape {guess.shape}")
+    initial = nlp.evaluate(guess)
+    initial_cost = sum(c.value(nlp, initial) for c in costs)
+    scale = 1.0 / initial_cost if initial_cost > 1e-12 else 1.0
+    ctx = SolveContext(costs, constraints, equalities, options, scale, guess)
+    unmet = None
+    if nlp.free_final and not nlp.final_configuration_guess().converged:
+        unmet = unmet_equalities(nlp, equalities, guess)  # IK failed: is the goal reachable at all?
+    if unmet is not None:
+        outcome = unmet
+    else:
+        outcome, nlp = _solve_certified(nlp, ctx)
+    elapsed = time.perf_counter() - start
+    return result(problem, nlp, ctx, outcome, Timing(initial_cost, elapsed))
+
+
+def check_options(method: str, maxiter: object, tol: object, refine: object, resample: object) -> Options:
+    """The validated Options of ``solve``; InvalidInputError names the first bad one."""
+    method = choice(method, "method", METHODS)
+    maxiter = whole(maxiter, "maxiter", 1, optional=True)
+    tol = None if tol is None else positive_number(tol, "tol")
+    return Options(method, maxiter, tol, whole(refine, "refine", 0), whole(resample, "resample", 0))
+
+
+def _counted(outcome: Outcome, nit: int, nfev: int) -> Outcome:
+    """The outcome with the iteration and evaluation counts of the whole solve."""
+    outcome.nit, outcome.nfev = nit, nfev
+    return outcome
+
+
+def _solve_certified(nlp: NLP, ctx: SolveContext) -> tuple[Outcome, NLP]:
+    """Refined solves (doubling the samples up to ``resample`` times), then phase 1 if they fail."""
+    problem, constraints, equalities = nlp.problem, ctx.constraints, ctx.equalities
+    backend = BACKENDS[ctx.options.method]
+    nit = nfev = 0
+    x = ctx.guess
+    for round_ in range(ctx.options.resample + 1):
+        if round_:
+            nlp = NLP(replace(problem, samples=2 * nlp.problem.samples - 1))
+        res, nlp = refined(nlp, ctx, x, backend)
+        nit, nfev = nit + res.nit, nfev + res.nfev
+        x = np.asarray(res.x, dtype=float)
+        if res.status != Status.SUCCESS or not violations(nlp, x, constraints, equalities):
+            break
+    failed = ctx.options.method != "nelder-mead" and res.status != Status.SUCCESS
+    if not (failed and violations(nlp, x, constraints, equalities)):
+        return _counted(res, nit, nfev), nlp
+    unmet = unmet_equalities(nlp, equalities, ctx.guess)
+    if unmet is not None:
+        return _counted(unmet, nit + unmet.nit, nfev + unmet.nfev), nlp
+    if not constraints:
+        return _counted(res, nit, nfev), nlp
+    # Phase 1: is there a feasible trajectory at all? Minimise the worst violation.
+    least = least_violation(nlp, constraints, ctx)
+    nit, nfev = nit + least.nit, nfev + least.nfev
+    if violations(nlp, least.x, constraints, equalities):
+        least.diagnosis, more_nit, more_nfev = diagnose(nlp, ctx, least.x)
+        return _counted(least, nit + more_nit, nfev + more_nfev), nlp
+    if not np.array_equal(least.x, ctx.guess):  # feasible after all: phase 2 from the feasible point
+        res, nlp = refined(nlp, ctx, least.x, backend)
+        nit, nfev = nit + res.nit, nfev + res.nfev
+        if res.status == Status.SUCCESS or not violations(nlp, res.x, constraints, equalities):
+            return _counted(res, nit, nfev), nlp
+    # The optimiser lost its way from a feasible start (a degenerate cost, e.g. wrists with
+    # almost no inertia: a small accel_weight helps). Return the feasible, unoptimised point.
+    least.status = Status.FAILED
+    least.message = (
+        f"the optimiser failed from a feasible start ({res.message}); the trajectory returned "
+        "meets every constraint but is not optimal (a small accel_weight often helps)"
+    )
+    return _counted(least, nit, nfev), nlp
