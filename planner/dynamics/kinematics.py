@@ -83,10 +83,11 @@ def _clik(
     position: np.ndarray,
     rotation: np.ndarray | None,
     seed: np.ndarray,
+    *,
     max_iter: int,
     damping: float,
 ) -> tuple[np.ndarray, np.ndarray, int]:
-    """Damped least-squares CLIK from ``seed``, clipped to the position limits."""
+    """Damped least-squares CLIK from ``seed`` [rad], clipped to the position limits; target in [m]."""
     q = _clip(robot, seed.copy())
     err = np.full(3, np.inf)
     for it in range(max_iter):
@@ -132,7 +133,7 @@ def inverse_kinematics(
     best: tuple[float, np.ndarray, np.ndarray, int] | None = None
     for attempt in range(restarts + 1):
         start = base if attempt == 0 else base + IK_PERTURBATION * attempt**0.5 * rng.normal(size=robot.n)
-        q, err, it = _clik(robot, data, fid, position, rotation, start, max_iter, damping)
+        q, err, it = _clik(robot, data, fid, position, rotation, start, max_iter=max_iter, damping=damping)
         size = float(np.abs(err).max())
         if size < IK_TOLERANCE * 10:
             return IKResult(q, True, float(np.linalg.norm(err[:3])), float(np.linalg.norm(err[3:])), it)
