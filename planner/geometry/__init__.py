@@ -1,0 +1,1 @@
+"""Collision geometry: the coal / Pinocchio distance scene and fallback capsules (layer 3)."""
