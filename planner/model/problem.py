@@ -32,7 +32,6 @@ DEFAULT_CLEARANCE_M = 0.02
 PROBLEM_FORMAT = "fourier-planner problem"
 VERSION = 1
 LIMIT_FIELDS = ("torque_limits", "velocity_limits", "accel_limits", "jerk_limits")
-_positive = seconds
 
 
 @dataclass
@@ -236,19 +235,19 @@ class Problem:
                 raise InvalidInputError(
                     f"tf_range must be a pair (lo, hi) of durations [s], got {self.tf_range!r}"
                 ) from None
-            lo = _positive(lo, "tf_range lower bound")
+            lo = seconds(lo, "tf_range lower bound")
             hi = float(hi)
             if np.isnan(hi) or hi < lo:
                 raise InvalidInputError(f"tf_range upper bound must be >= lower bound {lo}, got {hi}")
             if not np.isfinite(hi) and self.tf is None:
                 raise InvalidInputError("tf_range with no upper bound needs an initial guess tf")
             self.tf_range = (lo, hi)
-            tf = hi if self.tf is None else _positive(self.tf, "tf")
+            tf = hi if self.tf is None else seconds(self.tf, "tf")
             if not lo <= tf <= hi:
                 raise InvalidInputError(f"initial guess tf = {tf} is outside tf_range [{lo}, {hi}]")
             self.tf = tf
         else:
-            self.tf = 1.0 if self.tf is None else _positive(self.tf, "tf")
+            self.tf = 1.0 if self.tf is None else seconds(self.tf, "tf")
         if self.tf <= self.t0 or (self.tf_range is not None and self.tf_range[0] <= self.t0):
             raise InvalidInputError(f"final time must be later than t0 = {self.t0} s, got tf = {self.tf}")
         if self.weights is None:
