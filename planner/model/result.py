@@ -16,6 +16,8 @@ JSON trajectory file, schema version 1, units radians / seconds / newton metres 
     t             N sample times [s]
     q qd qdd tau  N rows of n values: [rad], [rad/s], [rad/s^2], [N m]
     extra         free-form additions (e.g. simulated motion), may be absent
+    cost_by_terms terms="auto": [{terms, cost, status, solve_time_s}] per K tried, may be absent
+    starts        multi-start: [{index, cost, status, terms, solve_time_s, message}], may be absent
 
 Loading rebuilds the closed-form trajectory from ``parameters``, so it is reproduced
 exactly at any time, not only at the samples. Non-finite numbers are written as null.
@@ -33,6 +35,7 @@ import numpy as np
 from planner._files import read_json, to_json, write_json_atomic
 from planner.exceptions import InvalidInputError, SolveError
 from planner.model.basis import Trajectory
+from planner.model.search import StartOutcome, TermsStep, spread
 
 FORMAT = "fourier-planner trajectory"
 VERSION = 1
@@ -81,7 +84,9 @@ class Result:
     Sampled arrays are (N, n) in ``joints`` order: ``q`` [rad], ``qd`` [rad/s],
     ``qdd`` [rad/s^2], ``tau`` [N m] at times ``t`` [s]. ``trajectory`` is the
     closed form, evaluable at any time. ``cost`` and ``initial_cost`` (the cubic
-    guess) are in the cost's unit (effort: [N^2 m^2 s]).
+    guess) are in the cost's unit (effort: [N^2 m^2 s]). ``cost_by_terms`` is the
+    table of ``terms="auto"`` and ``starts`` every start of ``starts=N`` (empty
+    otherwise; :mod:`planner.model.search`).
     """
 
     robot: str
@@ -105,6 +110,13 @@ class Result:
     cost_terms: dict[str, float] = field(default_factory=dict)
     margins: dict[str, float] = field(default_factory=dict)
     extra: dict = field(default_factory=dict)
+    cost_by_terms: tuple[TermsStep, ...] = ()
+    starts: tuple[StartOutcome, ...] = ()
+
+    @property
+    def starts_spread(self) -> float:
+        """max - min cost of the starts that succeeded (0 with fewer than two, nan if none did)."""
+        return spread(self.starts)
 
     @property
     def tf(self) -> float:
@@ -132,6 +144,15 @@ class Result:
         ]
         for name, m in self.margins.items():
             lines.append(f"worst margin {name}: {m:.3g}")
+        if self.cost_by_terms:
+            lines.append("terms=auto:  K          J  status                time [s]")
+            lines += [f"            {r.terms:2d} {r.cost:10.6g}  {r.status:<20s} {r.solve_time_s:9.3f}"
+                      for r in self.cost_by_terms]  # fmt: skip
+        if self.starts:
+            ok = sum(1 for s in self.starts if s.status == "success")
+            lines.append(
+                f"starts: {ok} of {len(self.starts)} succeeded, cost spread {self.starts_spread:.6g}"
+            )
         return "\n".join(lines)
 
     def summary_dict(self) -> dict:
@@ -152,6 +173,9 @@ class Result:
                 "solve_time_s": self.solve_time_s,
                 "margins": self.margins,
                 "cost_terms": self.cost_terms,
+                "cost_by_terms": [r.to_dict() for r in self.cost_by_terms],
+                "starts": [s.to_dict() for s in self.starts],
+                "starts_spread": self.starts_spread if self.starts else None,
             }
         )
 
@@ -196,6 +220,8 @@ class Result:
                 "tau": self.tau,
                 "x": self.x,
                 "extra": self.extra,
+                "cost_by_terms": [r.to_dict() for r in self.cost_by_terms],
+                "starts": [s.to_dict() for s in self.starts],
             }
         )
 
@@ -235,6 +261,8 @@ class Result:
             cost_terms={k: float(v) for k, v in doc.get("cost_terms", {}).items()},
             margins=margins,
             extra=dict(doc.get("extra", {})),
+            cost_by_terms=tuple(TermsStep.from_dict(r) for r in doc.get("cost_by_terms") or ()),
+            starts=tuple(StartOutcome.from_dict(s) for s in doc.get("starts") or ()),
         )
 
     @classmethod
