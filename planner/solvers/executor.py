@@ -1,0 +1,304 @@
+"""One way to run many independent tasks: in this process, in local worker processes, or on Dask.
+
+Every executor takes a module-level function ``fn`` and a list of payloads and
+yields one :class:`Outcome` per payload; :meth:`Executor.run` returns them in
+submission order, so what a caller builds from them does not depend on the
+number of workers or on which finished first. A task that raises, or whose
+worker process dies, becomes an Outcome with ``error`` set; the other tasks
+are unaffected.
+
+- :class:`InProcessExecutor`: one task after the other here (``workers=1``).
+- :class:`ProcessExecutor`: ``concurrent.futures.ProcessPoolExecutor`` with the
+  "forkserver" start method where there is one ("spawn" elsewhere): no fork of a
+  threaded parent, and the server imports planner once (``PRELOAD``), so a new
+  worker starts in a fraction of a second instead of importing Pinocchio and
+  scipy again (seconds). Like any spawning pool, a script that uses it needs the
+  ``if __name__ == "__main__":`` guard. At most ``workers`` tasks
+  are in flight, so when a worker dies the tasks that may have killed it are
+  known: each is re-run alone, and only the one that dies alone is failed.
+- :class:`DaskExecutor`: a ``dask.distributed.Client`` (``pip install
+  fourier-planner[dask]``); Dask re-runs a task whose worker died and gives up
+  with ``KilledWorker``, which becomes the task's error.
+
+Each task runs with one BLAS thread (the NLPs are small and dense: more threads
+only contend), which also makes the numbers the same whichever executor ran it.
+Nothing here is imported by ``import planner``.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+from abc import ABC, abstractmethod
+from collections import deque
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from planner._checks import choice, whole
+from planner.exceptions import InvalidInputError
+
+SCHEDULER_TIMEOUT_S = 5.0
+PRELOAD = ["planner.solvers.multistart", "planner.solvers.batch"]  # what the forkserver imports once
+_threads_limited = False
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What one task gave: ``value`` or, if it raised or its worker died, ``error`` (one line)."""
+
+    index: int
+    value: Any = None
+    error: str | None = None
+
+    @property
+    def ok(self) -> bool:
+        """True when the task returned a value."""
+        return self.error is None
+
+
+def describe(exc: BaseException) -> str:
+    """One line naming an exception: its type, then its message."""
+    text = " ".join(str(exc).split())
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def _limit_threads() -> None:
+    """One BLAS thread in this (worker) process, once."""
+    global _threads_limited
+    if not _threads_limited:
+        try:
+            from threadpoolctl import threadpool_limits
+        except ImportError:  # optional: the result is the same, only slower on many cores
+            pass
+        else:
+            threadpool_limits(1)
+        _threads_limited = True
+
+
+def call(fn: Callable[[Any], Any], payload: Any) -> tuple[Any, str | None]:
+    """Run ``fn(payload)`` in a worker: (value, None), or (None, message) if it raised."""
+    _limit_threads()
+    try:
+        return fn(payload), None
+    except Exception as exc:  # a task's failure is data, not a reason to stop the others
+        return None, describe(exc)
+
+
+def _worker_init() -> None:
+    """Worker processes leave Ctrl-C to the parent, which stops them."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+class Executor(ABC):
+    """Runs ``fn(payload)`` for every payload; see the module docstring."""
+
+    workers: int = 1
+
+    @abstractmethod
+    def completed(self, fn: Callable[[Any], Any], payloads: Sequence[Any]) -> Iterator[Outcome]:
+        """Outcomes as the tasks finish (any order; ``Outcome.index`` is the payload's position)."""
+
+    def run(
+        self,
+        fn: Callable[[Any], Any],
+        payloads: Sequence[Any],
+        on_outcome: Callable[[Outcome], None] | None = None,
+    ) -> list[Outcome]:
+        """Every task's Outcome in submission order; ``on_outcome`` sees each as it finishes."""
+        out: list[Outcome | None] = [None] * len(payloads)
+        for outcome in self.completed(fn, payloads):
+            out[outcome.index] = outcome
+            if on_outcome is not None:
+                on_outcome(outcome)
+        return [o for o in out if o is not None]
+
+    def close(self) -> None:  # noqa: B027 - most executors hold nothing between runs
+        """Release what the executor holds (nothing unless said otherwise)."""
+
+    def __enter__(self) -> Executor:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+class InProcessExecutor(Executor):
+    """One task after the other in this process (one BLAS thread while they run)."""
+
+    def completed(self, fn: Callable[[Any], Any], payloads: Sequence[Any]) -> Iterator[Outcome]:
+        try:
+            from threadpoolctl import threadpool_limits
+        except ImportError:
+            threadpool_limits = None
+        for index, payload in enumerate(payloads):
+            if threadpool_limits is None:
+                value, error = _plain_call(fn, payload)
+            else:
+                with threadpool_limits(1):
+                    value, error = _plain_call(fn, payload)
+            yield Outcome(index, value, error)
+
+
+def _plain_call(fn: Callable[[Any], Any], payload: Any) -> tuple[Any, str | None]:
+    try:
+        return fn(payload), None
+    except Exception as exc:
+        return None, describe(exc)
+
+
+class ProcessExecutor(Executor):
+    """Local worker processes (``workers``, default: all cores), started afresh for each run."""
+
+    def __init__(self, workers: int | None = None, start_method: str | None = None) -> None:
+        import multiprocessing
+
+        self.workers = check_workers(workers)
+        if start_method is None:
+            methods = multiprocessing.get_all_start_methods()
+            start_method = "forkserver" if "forkserver" in methods else "spawn"
+        self.start_method = choice(start_method, "start_method", ("forkserver", "spawn"))
+
+    def _pool(self, workers: int):
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        context = multiprocessing.get_context(self.start_method)
+        if self.start_method == "forkserver":
+            context.set_forkserver_preload(PRELOAD)
+        return ProcessPoolExecutor(workers, mp_context=context, initializer=_worker_init)
+
+    def completed(self, fn: Callable[[Any], Any], payloads: Sequence[Any]) -> Iterator[Outcome]:
+        pending = deque(enumerate(payloads))
+        while pending:
+            suspects: list[tuple[int, Any]] = []
+            yield from self._parallel(fn, pending, suspects)
+            for index, payload in suspects:  # one of them killed its worker: find which
+                yield from self._alone(fn, index, payload)
+
+    def _parallel(self, fn, pending: deque, suspects: list) -> Iterator[Outcome]:
+        """Run from ``pending`` until done or a worker dies; in-flight tasks then go to ``suspects``."""
+        from concurrent.futures import FIRST_COMPLETED, wait
+        from concurrent.futures.process import BrokenProcessPool
+
+        pool = self._pool(min(self.workers, len(pending)))
+        inflight: dict = {}
+        try:
+            while pending or inflight:
+                while pending and len(inflight) < self.workers:
+                    index, payload = pending.popleft()
+                    inflight[pool.submit(call, fn, payload)] = (index, payload)
+                done, _ = wait(inflight, return_when=FIRST_COMPLETED)
+                for future in done:
+                    index, payload = inflight.pop(future)
+                    try:
+                        value, error = future.result()
+                    except BrokenProcessPool:
+                        suspects.append((index, payload))
+                        continue
+                    except Exception as exc:  # e.g. the value could not be sent back
+                        value, error = None, describe(exc)
+                    yield Outcome(index, value, error)
+                if suspects:
+                    suspects.extend(inflight.values())
+                    suspects.sort(key=lambda item: item[0])
+                    inflight.clear()
+                    return
+        finally:
+            _stop(pool, graceful=not inflight)
+
+    def _alone(self, fn, index: int, payload: Any) -> Iterator[Outcome]:
+        from concurrent.futures.process import BrokenProcessPool
+
+        pool = self._pool(1)
+        try:
+            value, error = pool.submit(call, fn, payload).result()
+        except BrokenProcessPool:
+            value, error = None, "the worker process running it died (crashed, killed or out of memory)"
+        except Exception as exc:
+            value, error = None, describe(exc)
+        finally:
+            _stop(pool, graceful=False)
+        yield Outcome(index, value, error)
+
+
+def _stop(pool, graceful: bool) -> None:
+    """Shut a process pool down; unless ``graceful``, end its workers now (Ctrl-C, a crash)."""
+    if graceful:
+        pool.shutdown(wait=True)
+        return
+    processes = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for proc in processes:
+        if proc.is_alive():
+            proc.terminate()
+    for proc in processes:
+        proc.join(timeout=5)
+
+
+class DaskExecutor(Executor):
+    """Tasks on a Dask cluster through ``client`` (a ``dask.distributed.Client``), not closed here."""
+
+    def __init__(self, client: Any) -> None:
+        self.client = client
+        try:
+            self.workers = max(1, len(client.scheduler_info(n_workers=-1).get("workers", {})))
+        except Exception:  # the count is informative only
+            self.workers = 1
+
+    def completed(self, fn: Callable[[Any], Any], payloads: Sequence[Any]) -> Iterator[Outcome]:
+        from distributed import as_completed
+
+        futures = [self.client.submit(call, fn, p, pure=False) for p in payloads]
+        position = {f.key: i for i, f in enumerate(futures)}
+        try:
+            for future in as_completed(futures):
+                index = position[future.key]
+                try:
+                    value, error = future.result()
+                except Exception as exc:  # KilledWorker, a lost scheduler, an unpicklable value
+                    value, error = None, describe(exc)
+                yield Outcome(index, value, error)
+        finally:
+            left = [f for f in futures if not f.done()]
+            if left:
+                self.client.cancel(left)
+
+
+def check_workers(workers: object) -> int:
+    """Worker count: None means all cores; otherwise a whole number >= 1."""
+    if workers is None:
+        return max(1, os.cpu_count() or 1)
+    return int(whole(workers, "workers", 1, detail=" >= 1 (or None: all cores)"))
+
+
+def make_executor(workers: int | None = None, client: Any = None) -> Executor:
+    """Dask if ``client`` is given, else local processes, or this process for ``workers=1``."""
+    if client is not None:
+        if workers is not None:
+            raise InvalidInputError("give workers (local processes) or client (Dask), not both")
+        return DaskExecutor(client)
+    n = check_workers(workers)
+    return InProcessExecutor() if n == 1 else ProcessExecutor(n)
+
+
+SCHEMES = ("tcp://", "tls://", "inproc://", "ucx://", "ws://", "wss://")
+
+
+def connect(address: str, timeout_s: float = SCHEDULER_TIMEOUT_S) -> Any:
+    """A ``dask.distributed.Client`` of the scheduler at ``address``; InvalidInputError if none answers."""
+    if not isinstance(address, str) or not address.startswith(SCHEMES) or address[-3:] == "://":
+        raise InvalidInputError(
+            f"scheduler address {address!r} must look like tcp://HOST:PORT (schemes: {', '.join(SCHEMES)})"
+        )
+    try:
+        from distributed import Client
+    except ImportError:
+        raise InvalidInputError("a Dask scheduler needs Dask: pip install 'fourier-planner[dask]'") from None
+    try:
+        return Client(address, timeout=timeout_s)
+    except (OSError, TimeoutError) as exc:
+        raise InvalidInputError(
+            f"no Dask scheduler answered at {address} within {timeout_s:g} s ({describe(exc)}); "
+            "give the address of a running scheduler (dask scheduler prints it)"
+        ) from None
