@@ -2,6 +2,15 @@
 
 from robots.loader import example_robot_names, load
 from robots.model import Robot, plannable_joints
+from robots.three_link import three_link_urdf
 from robots.two_link import TWO_LINK_NAME, two_link_urdf
 
-__all__ = ["TWO_LINK_NAME", "Robot", "example_robot_names", "load", "plannable_joints", "two_link_urdf"]
+__all__ = [
+    "TWO_LINK_NAME",
+    "Robot",
+    "example_robot_names",
+    "load",
+    "plannable_joints",
+    "three_link_urdf",
+    "two_link_urdf",
+]

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
 
@@ -30,6 +31,7 @@ from planner.nlp.assembly import problem_constraints, problem_costs, problem_equ
 from planner.nlp.program import NLP
 from planner.solvers import nelder_mead, slsqp, trust_constr
 from planner.solvers.assemble import Timing, result
+from planner.solvers.auto_terms import DEFAULT_MAX_TERMS, DEFAULT_TERMS_TOL
 from planner.solvers.certify import Backend, refined, violations
 from planner.solvers.feasibility import diagnose, least_violation, unmet_equalities
 from planner.solvers.outcome import Options, Outcome, SolveContext
@@ -51,6 +53,13 @@ def solve(
     x0: np.ndarray | None = None,
     refine: int = 5,
     resample: int = 0,
+    terms: int | str | None = None,
+    max_terms: int = DEFAULT_MAX_TERMS,
+    terms_tol: float = DEFAULT_TERMS_TOL,
+    starts: int = 1,
+    seed: int = 0,
+    workers: int | None = None,
+    client: Any = None,
 ) -> Result:
     """Plan the trajectory of ``problem``; never raises for non-convergence or infeasibility.
 
@@ -64,6 +73,14 @@ def solve(
         refine: at most this many rounds of dense-grid refinement.
         resample: if the dense check still fails after ``refine`` rounds, re-solve up to
             this many times with the samples doubled (2N - 1), from the last solution.
+        terms: a number K instead of ``problem.terms``, or ``"auto"``: from K = 1 add one
+            term at a time, every coefficient re-optimised from the last plan, until J falls
+            by less than ``terms_tol`` (relative) or K = ``max_terms``; the Result's
+            ``cost_by_terms`` is the table (:mod:`planner.solvers.auto_terms`).
+        starts: the cubic guess plus ``starts - 1`` perturbations seeded by ``seed``, on
+            ``workers`` local processes (default all cores; 1: this process) or the Dask
+            cluster of ``client``; the best plan that succeeded is kept, ``Result.starts``
+            has every start (:mod:`planner.solvers.multistart`).
 
     Returns:
         A Result; ``success`` is False, with ``status`` and ``message`` saying why,
@@ -72,6 +89,14 @@ def solve(
         constraint ("infeasible", the message names the worst one and by how much).
     """
     options = check_options(method, maxiter, tol, refine, resample)
+    if terms is not None or starts != 1 or workers is not None or client is not None:
+        from planner.solvers.search import search
+
+        return search(
+            problem, solve, terms=terms, max_terms=max_terms, terms_tol=terms_tol, starts=starts, seed=seed,
+            workers=workers, client=client, x0=x0, method=method, maxiter=maxiter, tol=tol, refine=refine,
+            resample=resample,
+        )  # fmt: skip
     nlp = NLP(problem)
     costs = problem_costs(problem)
     constraints = problem_constraints(problem)

@@ -1,0 +1,114 @@
+"""``terms="auto"``: add Fourier terms one at a time until J stops improving (paper, section 5).
+
+Start at K = 1; solve; append one term per joint with zero coefficients to the
+solution (the same trajectory, so the same J) and re-optimise EVERY coefficient
+from there (the paper: earlier terms must not be frozen, a truncated series is
+optimal only in the mean-square sense); stop when J decreased by less than
+``tol`` relative to the previous K, or at ``max_terms``. Each K is one ordinary
+certified solve, so the constraints hold at every K that succeeded. The plan
+returned is the cheapest K that succeeded; a K that did not succeed ends the
+search (its row says why) and the best earlier plan is returned.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from planner._checks import non_negative, whole
+from planner.model.basis import Trajectory
+from planner.model.problem import Problem
+from planner.model.result import Result
+from planner.model.search import TermsStep
+from planner.nlp.program import NLP
+
+DEFAULT_MAX_TERMS = 8
+DEFAULT_TERMS_TOL = 1e-4
+
+SolveOne = Callable[..., Result]  # solve_one(problem, x0=None, **options) -> Result
+
+
+@dataclass(frozen=True)
+class AutoTerms:
+    """Settings of ``terms="auto"``: at most ``max_terms`` terms, stop below ``tol`` relative decrease."""
+
+    max_terms: int = DEFAULT_MAX_TERMS
+    tol: float = DEFAULT_TERMS_TOL
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "max_terms", whole(self.max_terms, "max_terms", 1))
+        object.__setattr__(self, "tol", non_negative(self.tol, "terms_tol"))
+
+
+def with_one_more_term(problem: Problem, result: Result) -> np.ndarray:
+    """Decision vector of ``problem`` (K + 1 terms) holding ``result``'s plan (K terms), new terms 0."""
+    tr = result.trajectory
+    pad = np.zeros((tr.n, problem.terms - tr.fourier_terms))
+    a = np.hstack([np.reshape(tr.a, (tr.n, tr.fourier_terms)), pad])
+    b = np.hstack([np.reshape(tr.b, (tr.n, tr.fourier_terms)), pad])
+    grown = Trajectory(tr.t0, tr.tf, tr.q0, tr.qd0, tr.qdd0, tr.qf, tr.qdf, tr.qddf, a, b)
+    return NLP(problem).pack(grown)
+
+
+def solve_auto_terms(
+    problem: Problem,
+    solve_one: SolveOne,
+    auto: AutoTerms | None = None,
+    *,
+    x0: np.ndarray | None = None,
+    **options,
+) -> Result:
+    """The plan of the first K in 1..max_terms after which J stops improving; see the module docstring.
+
+    Args:
+        problem: what to plan; its ``terms`` is ignored (K runs from 1).
+        solve_one: the single solve, ``solve_one(problem, x0=..., **options)``.
+        auto: the stopping rule (default ``AutoTerms()``: 8 terms, 1e-4).
+        x0: start of the K = 1 solve (default: the cubic guess).
+        options: passed to every ``solve_one`` call (method, maxiter, ...).
+
+    Returns:
+        The chosen K's Result with ``cost_by_terms`` (one row per K tried), the
+        cubic guess's ``initial_cost`` (that of ``x0`` if given), and the time,
+        iterations and evaluations of all the solves.
+    """
+    auto = AutoTerms() if auto is None else auto
+    rows: list[TermsStep] = []
+    best: Result | None = None
+    first: Result | None = None
+    previous: Result | None = None
+    reason = f"reached max_terms = {auto.max_terms}"
+    nit = nfev = 0
+    elapsed = 0.0
+    for K in range(1, auto.max_terms + 1):
+        pk = replace(problem, terms=K)
+        start = x0 if previous is None else with_one_more_term(pk, previous)
+        res = solve_one(pk, x0=start, **options)
+        rows.append(TermsStep(K, float(res.cost), str(res.status), float(res.solve_time_s)))
+        nit, nfev, elapsed = nit + res.nit, nfev + res.nfev, elapsed + res.solve_time_s
+        first = res if first is None else first
+        if not res.success:
+            reason = f"K = {K} ended {res.status}"
+            break
+        if best is None or res.cost < best.cost:
+            best = res
+        if previous is not None:
+            decrease = (previous.cost - res.cost) / max(abs(previous.cost), 1e-300)
+            if decrease < auto.tol:
+                reason = f"J fell by {decrease:.2g} (relative) from K = {K - 1} to {K}, below {auto.tol:g}"
+                break
+        previous = res
+    chosen = best if best is not None else first
+    K = chosen.trajectory.fourier_terms
+    message = f"{chosen.message}; terms=auto: K = {K} of 1..{rows[-1].terms} ({reason})"
+    return replace(
+        chosen,
+        initial_cost=first.initial_cost,
+        message=message,
+        nit=nit,
+        nfev=nfev,
+        solve_time_s=elapsed,
+        cost_by_terms=tuple(rows),
+    )

@@ -1,0 +1,190 @@
+"""Seeded multi-start: the cubic guess plus N - 1 random perturbations, solved in parallel, best kept.
+
+Effort-optimal problems with gravity have many local optima, and one start finds
+one of them. Start 0 is the cubic guess; start i >= 1 adds to its Fourier
+coefficients draws from ``numpy.random.default_rng(SeedSequence(seed).spawn(N)[i])``,
+amplitude ``SPREAD * span_j / k`` for term k of joint j (``span_j`` the joint's
+motion, at least ``MIN_SPAN_RAD``), halved until the start keeps the problem's
+kinematic limits (position limits, state box, velocity, acceleration and jerk
+limits) on a fine grid. The boundary states are untouched (the quintic absorbs
+any coefficients). The starts run on an :class:`~planner.solvers.executor.Executor`
+(this process, local worker processes or Dask) and come back in start order, so
+the plan kept - the cheapest that succeeded, the lowest index on a tie - is the
+same for a given seed whatever the number of workers.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import dataclass, field, replace
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
+from planner._checks import whole
+from planner.exceptions import SolveError
+from planner.model.basis import Trajectory
+from planner.model.problem import Problem
+from planner.model.result import Result
+from planner.model.search import StartOutcome
+from planner.nlp.program import NLP
+from planner.solvers.auto_terms import AutoTerms, SolveOne, solve_auto_terms
+from planner.solvers.executor import InProcessExecutor, make_executor
+
+SPREAD = 0.5  # amplitude of the first term, as a fraction of the joint's motion
+MIN_SPAN_RAD = 0.5  # a joint that barely moves is still perturbed by this much motion [rad]
+SHRINK_STEPS = 12  # halvings tried before a start falls back to the cubic guess
+GRID_POINTS = 201  # where a perturbed start's kinematic limits are checked
+
+
+def check_starts(starts: object) -> int:
+    """Number of starts: a whole number >= 1."""
+    return int(whole(starts, "starts", 1))
+
+
+def check_seed(seed: object) -> int:
+    """Seed of the perturbations: a whole number >= 0."""
+    return int(whole(seed, "seed", 0))
+
+
+def _within_limits(problem: Problem, traj: Trajectory) -> bool:
+    """True if ``traj`` keeps the problem's kinematic limits on a fine grid (torques are not checked)."""
+    t = np.linspace(traj.t0, traj.tf, GRID_POINTS)
+    q = traj(t)
+    lo, hi = np.full(problem.n, -np.inf), np.full(problem.n, np.inf)
+    if problem.position_limits:
+        lo, hi = problem.robot.lower, problem.robot.upper
+    if problem.state_box:
+        lo = np.maximum(lo, np.minimum(problem.q0, problem.qf))
+        hi = np.minimum(hi, np.maximum(problem.q0, problem.qf))
+    if np.any(q < lo - 1e-9) or np.any(q > hi + 1e-9):
+        return False
+    limits = (problem.velocity_limits, problem.accel_limits, problem.jerk_limits)
+    for order, limit in enumerate(limits, start=1):
+        if np.any(np.isfinite(limit)) and np.any(np.abs(traj(t, order)) > limit):
+            return False
+    return True
+
+
+def perturbed_start(problem: Problem, rng: np.random.Generator) -> np.ndarray:
+    """The cubic guess with its Fourier coefficients perturbed by ``rng`` (see the module docstring)."""
+    nlp = NLP(problem)
+    x = nlp.initial_guess()
+    K = problem.terms
+    if K == 0:
+        return x
+    base = nlp.trajectory(x)
+    span = np.maximum(np.abs(np.asarray(base.qf) - np.asarray(base.q0)), MIN_SPAN_RAD)
+    amplitude = SPREAD * span[:, None] / np.arange(1, K + 1)[None, :]
+    da = rng.standard_normal((problem.n, K)) * amplitude
+    db = rng.standard_normal((problem.n, K)) * amplitude
+    for _ in range(SHRINK_STEPS):
+        traj = Trajectory(
+            base.t0, base.tf, base.q0, base.qd0, base.qdd0, base.qf, base.qdf, base.qddf,
+            base.a + da, base.b + db,
+        )  # fmt: skip
+        if _within_limits(problem, traj):
+            return nlp.pack(traj)
+        da, db = da / 2, db / 2
+    return x
+
+
+def start_vectors(problem: Problem, starts: int, seed: int) -> list[np.ndarray | None]:
+    """x0 of every start: None (the cubic guess) first, then the seeded perturbations."""
+    children = np.random.SeedSequence(check_seed(seed)).spawn(check_starts(starts))
+    return [None] + [perturbed_start(problem, np.random.default_rng(c)) for c in children[1:]]
+
+
+@dataclass(frozen=True)
+class StartTask:
+    """One start, as sent to a worker: the problem (object, or its document for another process)."""
+
+    problem: Problem | dict
+    x0: np.ndarray | None
+    solve_one: SolveOne
+    auto: AutoTerms | None = None
+    options: dict = field(default_factory=dict)
+
+
+@lru_cache(maxsize=8)
+def _problem_of(text: str) -> Problem:
+    """A worker loads each problem (and its robot) once, however many starts it runs."""
+    return Problem.from_dict(json.loads(text))
+
+
+def run_start(task: StartTask) -> Result:
+    """Solve one start (terms="auto" if ``task.auto``); runs in a worker."""
+    problem = task.problem
+    if isinstance(problem, dict):
+        problem = _problem_of(json.dumps(problem, sort_keys=True))
+    if task.auto is not None:
+        return solve_auto_terms(problem, task.solve_one, task.auto, x0=task.x0, **task.options)
+    return task.solve_one(problem, x0=task.x0, **task.options)
+
+
+def solve_multistart(
+    problem: Problem,
+    solve_one: SolveOne,
+    starts: int,
+    *,
+    seed: int = 0,
+    workers: int | None = None,
+    client: Any = None,
+    auto: AutoTerms | None = None,
+    **options,
+) -> Result:
+    """Best of ``starts`` solves of ``problem``; see the module docstring.
+
+    Args:
+        problem: what to plan (with ``auto``, the starts perturb its K = 1 problem).
+        solve_one: the single solve, ``solve_one(problem, x0=..., **options)``.
+        starts: number of starts N >= 1 (start 0 is the cubic guess).
+        seed: seed of the perturbations; the same seed gives the same starts.
+        workers: local worker processes (default: all cores; 1: this process).
+        client: a ``dask.distributed.Client`` instead of local processes.
+        auto: run ``terms="auto"`` from every start.
+        options: passed to every solve (method, maxiter, ...).
+
+    Returns:
+        The best start's Result, with ``starts`` (every start's cost, status and
+        time), the cubic guess's ``initial_cost`` and the wall time of all starts.
+        If no start succeeded, start 0's Result (its status says why).
+    """
+    n = check_starts(starts)
+    executor = make_executor(workers, client)
+    base = replace(problem, terms=1) if auto is not None else problem
+    local = isinstance(executor, InProcessExecutor)
+    payload: Problem | dict = problem if local else problem.to_dict()
+    tasks = [StartTask(payload, x0, solve_one, auto, options) for x0 in start_vectors(base, n, seed)]
+    clock = time.perf_counter()
+    with executor:
+        outcomes = executor.run(run_start, tasks)
+    wall = time.perf_counter() - clock
+    rows = []
+    for o in outcomes:
+        if o.ok:
+            r: Result = o.value
+            K, note = r.trajectory.fourier_terms, "" if r.success else r.message
+            rows.append(StartOutcome(o.index, float(r.cost), str(r.status), K, r.solve_time_s, note))
+        else:
+            rows.append(StartOutcome(o.index, float("nan"), "failed", -1, 0.0, o.error or ""))
+    good = [o for o in outcomes if o.ok and o.value.success]
+    if good:
+        best = min(good, key=lambda o: (o.value.cost, o.index))
+    elif outcomes[0].ok:
+        best = outcomes[0]
+    else:
+        raise SolveError(f"start 0 (the cubic guess) raised: {outcomes[0].error}", "failed")
+    chosen: Result = best.value
+    initial = outcomes[0].value.initial_cost if outcomes[0].ok else chosen.initial_cost
+    ok = sum(1 for r in rows if r.status == "success")
+    note = f"best of {n} starts: start {best.index} ({ok} succeeded, seed {seed})"
+    return replace(
+        chosen,
+        initial_cost=initial,
+        message=f"{chosen.message}; {note}",
+        solve_time_s=wall,
+        starts=tuple(rows),
+    )

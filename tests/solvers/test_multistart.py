@@ -1,0 +1,98 @@
+"""Seeded multi-start on a 3-link arm in a vertical plane, where the cubic start ends in a worse optimum."""
+
+import numpy as np
+import pytest
+
+import robots
+from planner import InvalidInputError, Problem, solve
+from planner.io import load_result
+from planner.nlp.program import NLP
+from planner.solvers.multistart import start_vectors
+from robots.three_link import three_link_urdf
+
+Q0_DEG, QF_DEG = (-45.0, -180.0, 90.0), (0.0, 135.0, 0.0)
+
+
+@pytest.fixture(scope="module")
+def arm(tmp_path_factory):
+    path = tmp_path_factory.mktemp("arm") / "three_link.urdf"
+    path.write_text(three_link_urdf())
+    return robots.load(str(path))
+
+
+@pytest.fixture(scope="module")
+def problem(arm):
+    return Problem(arm, np.deg2rad(Q0_DEG), np.deg2rad(QF_DEG), tf=1.5, terms=2)
+
+
+@pytest.fixture(scope="module")
+def serial(problem):
+    return solve(problem, starts=8, seed=0, workers=1)
+
+
+def test_the_best_of_eight_starts_beats_the_cubic_start(problem, serial):
+    cubic = solve(problem)
+    assert cubic.success and cubic.cost == pytest.approx(86.57, abs=0.01)
+    assert serial.success
+    assert len(serial.starts) == 8 and serial.starts[0].cost == pytest.approx(cubic.cost, rel=1e-12)
+    assert serial.cost == pytest.approx(29.88, abs=0.01)  # another local optimum, 2.9x cheaper
+    assert serial.cost < 0.5 * cubic.cost
+    best = min(s.cost for s in serial.starts if s.status == "success")
+    assert serial.cost == best
+    assert serial.starts_spread == pytest.approx(86.57 - 29.88, abs=0.02)
+    assert serial.initial_cost == pytest.approx(cubic.initial_cost)
+
+
+def test_the_same_seed_gives_the_same_plan_with_two_workers(serial, problem):
+    parallel = solve(problem, starts=8, seed=0, workers=2)
+    assert [(s.index, s.cost, s.status) for s in parallel.starts] == [
+        (s.index, s.cost, s.status) for s in serial.starts
+    ]
+    np.testing.assert_array_equal(parallel.x, serial.x)
+
+
+def test_start_vectors_are_seeded_and_keep_the_boundary_states(problem):
+    a, b = start_vectors(problem, 5, seed=3), start_vectors(problem, 5, seed=3)
+    assert a[0] is None
+    for u, v in zip(a[1:], b[1:]):
+        np.testing.assert_array_equal(u, v)
+    other = start_vectors(problem, 5, seed=4)
+    assert not np.array_equal(a[1], other[1])
+    nlp = NLP(problem)
+    for x in a[1:]:
+        tr = nlp.trajectory(x)
+        np.testing.assert_allclose(tr(np.array([0.0, 1.5])), np.deg2rad([Q0_DEG, QF_DEG]), atol=1e-12)
+        assert np.abs(tr.a).max() > 1e-3  # really perturbed
+
+
+def test_perturbed_starts_stay_inside_the_state_box(arm):
+    boxed = Problem(arm, np.deg2rad(Q0_DEG), np.deg2rad(QF_DEG), tf=1.5, terms=3, state_box=True)
+    lo, hi = np.minimum(boxed.q0, boxed.qf), np.maximum(boxed.q0, boxed.qf)
+    nlp = NLP(boxed)
+    t = np.linspace(0, 1.5, 301)
+    for x in start_vectors(boxed, 6, seed=0)[1:]:
+        q = nlp.trajectory(x)(t)
+        assert np.all(q >= lo - 1e-9) and np.all(q <= hi + 1e-9)
+
+
+def test_starts_work_with_terms_auto(problem, tmp_path):
+    res = solve(problem, starts=3, seed=1, workers=1, terms="auto", max_terms=3)
+    assert len(res.starts) == 3 and res.cost_by_terms
+    assert res.cost == min(s.cost for s in res.starts if s.status == "success")
+    assert res.trajectory.fourier_terms == res.starts[[s.cost for s in res.starts].index(res.cost)].terms
+    res.save(tmp_path / "plan.json")
+    assert load_result(tmp_path / "plan.json").starts == res.starts
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "text"),
+    [
+        ({"starts": 0}, "starts must be a whole number >= 1, got 0"),
+        ({"starts": 2, "seed": -1}, "seed must be a whole number >= 0, got -1"),
+        ({"starts": 2, "workers": 0}, "workers must be a whole number >= 1"),
+        ({"starts": 2, "x0": np.zeros(12)}, "x0 is one start"),
+    ],
+)
+def test_bad_settings_name_the_value(problem, kwargs, text):
+    with pytest.raises(InvalidInputError, match=text):
+        solve(problem, **kwargs)
