@@ -19,6 +19,7 @@ if TYPE_CHECKING:
     from planner.model.problem import Problem
     from planner.model.result import Result, Status
     from planner.model.targets import FrameTarget, ViaPoint
+    from planner.solvers.batch import batch
     from planner.solvers.dispatch import METHODS, solve
 
 _LAZY = {
@@ -33,6 +34,7 @@ _LAZY = {
     "ViaPoint": "planner.model.targets",
     "METHODS": "planner.solvers.dispatch",
     "solve": "planner.solvers.dispatch",
+    "batch": "planner.solvers.batch",
 }
 
 __all__ = [
@@ -50,6 +52,7 @@ __all__ = [
     "Status",
     "Trajectory",
     "ViaPoint",
+    "batch",
     "solve",
 ]
 

@@ -62,7 +62,7 @@ def problem_from_args(args: argparse.Namespace):
         qddf=values("qddf"),
         tf=args.tf,
         tf_range=tf_range,
-        terms=args.terms,
+        terms=1 if args.terms == "auto" else args.terms,  # "auto": solve() runs K = 1, 2, ...
         samples=DEFAULT_SAMPLES if args.samples is None else args.samples,
         state_box=getattr(args, "state_box", False),
         position_limits=not getattr(args, "no_position_limits", False),

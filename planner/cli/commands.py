@@ -32,8 +32,10 @@ def _report(command: str, result, accepted: bool, args: argparse.Namespace, save
 
 def cmd_plan(args: argparse.Namespace) -> int:
     """Plan, print, optionally save; exit 1 when the plan did not succeed."""
+    from planner.cli.search import scheduler_client, search_options
     from planner.solvers.dispatch import solve
 
+    search = search_options(args)
     problem = problem_from_args(args)
     if args.html or args.replay:  # bad viewing options fail before the solve, not after
         from planner.viz import check_html_path, check_replay_options
@@ -43,7 +45,10 @@ def cmd_plan(args: argparse.Namespace) -> int:
             check_html_path(args.html)
     if args.save_problem:
         problem.save(args.save_problem)  # before solving: a failing case can be replayed
-    result = solve(problem, method=args.method, maxiter=args.maxiter, resample=args.resample)
+    with scheduler_client(args.scheduler) as client:
+        if client is not None:
+            search["client"] = client
+        result = solve(problem, method=args.method, maxiter=args.maxiter, resample=args.resample, **search)
     accepted = result.success or args.accept_unconverged
     _report("plan", result, accepted, args, save=result.save, summary=result.summary_dict)
     if args.html or args.replay:
@@ -109,6 +114,8 @@ def cmd_mismatch(args: argparse.Namespace) -> int:
     neglect = parse_neglect(args.neglect)
     if not neglect:
         raise InvalidInputError(f"--neglect needs at least one effect; allowed: {', '.join(EFFECTS)}")
+    if args.terms == "auto":
+        raise InvalidInputError("mismatch needs a number of terms: --terms auto is for plan")
     cost = MismatchCost(args.weight, args.rate_weight, args.final_rate_weight)
     problem = problem_from_args(args)
     options = {

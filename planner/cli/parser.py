@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 
+from planner.cli.batch import add_batch_parser
 from planner.cli.commands import EXIT_USAGE, cmd_mismatch, cmd_plan, cmd_plot, cmd_replay, cmd_robots
+from planner.cli.search import add_search_arguments, terms_value
 from planner.model.obstacles import CLI_FORMS as CLI_OBSTACLE_FORMS
 
 DESCRIPTION = "plan optimal joint trajectories from the command line."
@@ -32,7 +34,10 @@ def add_motion_arguments(p: argparse.ArgumentParser) -> None:
     time.add_argument("--tf", type=float, help="fixed final time [s] (default 1)")
     time.add_argument("--tf-max", type=float, help="free final time, at most this [s]")
     p.add_argument("--tf-min", type=float, help="with --tf-max: lower bound of the final time [s]")
-    p.add_argument("--terms", type=int, default=2, metavar="K", help="Fourier terms per joint (default 2)")
+    p.add_argument(
+        "--terms", type=terms_value, default=2, metavar="K|auto",
+        help="Fourier terms per joint (default 2); plan also takes 'auto' (see --max-terms)",
+    )  # fmt: skip
     p.add_argument(
         "--samples", type=int, default=None, metavar="N", help="odd number of samples (default 101)"
     )
@@ -170,10 +175,12 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument(
         "--speed", type=float, default=1.0, help="--replay playback rate (default 1: real time)"
     )
+    add_search_arguments(plan)
     plan.set_defaults(func=cmd_plan)
     add_replay_parser(sub)
     add_plot_parser(sub)
     _add_mismatch_parser(sub)
+    add_batch_parser(sub, METHODS)
     rob = sub.add_parser("robots", help="list robot names")
     rob.set_defaults(func=cmd_robots)
     return parser
