@@ -93,7 +93,7 @@ def test_console_script_is_installed():
         (["plan", *EXAMPLE1, "--tf", "0"], "tf must be"),
         (["plan", *EXAMPLE1, "--tf", "-1"], "tf must be"),
         (["plan", "two-link", "--q0", "0", "nan", "--qf", "1", "2"], "must be finite"),
-        (["plan", *EXAMPLE1, "--terms", "-1"], "must be >= 0"),
+        (["plan", *EXAMPLE1, "--terms", "-1"], "must be a whole number >= 0 or 'auto', got -1"),
         (["plan", *EXAMPLE1, "--samples", "10"], "odd whole number"),
         (["plan", "two-link", "--q0", "0", "x", "--qf", "1", "2"], "'x' is not a number"),
         (["plan", *EXAMPLE1, "--method", "simplex"], "invalid choice: 'simplex'"),
