@@ -149,7 +149,7 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--weights", nargs="+", metavar="W", help="per-joint effort weights")
     plan.add_argument("--accel-weight", type=float, default=0.0, help="weight of int |qdd|^2 dt (default 0)")
     plan.add_argument("--time-weight", type=float, default=0.0, help="cost per second of motion (default 0)")
-    plan.add_argument("--method", default="slsqp", choices=METHODS, help="solver (default slsqp)")
+    plan.add_argument("--method", default="sqp", choices=METHODS, help="solver (default sqp)")
     plan.add_argument("--maxiter", type=int, help="solver iteration limit")
     plan.add_argument(
         "--resample", type=int, default=0, metavar="R",

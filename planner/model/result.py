@@ -46,6 +46,7 @@ class Status(str, Enum):
     CONSTRAINT_VIOLATED = "constraint_violated"
     INFEASIBLE = "infeasible"
     FAILED = "failed"
+    TIME_LIMIT = "time_limit"
 
     __str__ = str.__str__  # f"{status}" is "success", not "Status.SUCCESS"
     __format__ = str.__format__
@@ -63,6 +64,7 @@ STATUSES = {
     "constraint_violated": "a constraint is violated beyond tolerance on the dense check grid",
     "infeasible": "the solver found no point that satisfies the constraints",
     "failed": "the solver stopped without converging",
+    "time_limit": "the time limit was reached; the best feasible point found is returned",
 }
 
 

@@ -1,7 +1,11 @@
-"""Cost terms: each maps the samples to a value and its gradient; the total is their sum.
+"""Cost terms: each maps the samples to a value, its gradient and a Gauss-Newton Hessian.
 
 Every term is an integral or terminal function of the sampled trajectory, so it needs
-nothing but a :class:`planner.nlp.Samples` and the quadrature of the NLP.
+nothing but a :class:`planner.nlp.Samples` and the quadrature of the NLP. Every term
+but Duration (linear) is a weighted sum of squares r^T r of sampled quantities, so
+``gauss_newton`` returns 2 J_r^T J_r (J_r = dr/dx): the exact Hessian but for the
+second derivatives of the quantities themselves (none for accelerations and
+postures at a fixed final time).
 """
 
 from __future__ import annotations
@@ -33,6 +37,10 @@ class Effort:
             grad[-1] += nlp.weights @ ((smp.tau**2) @ self.weights)
         return grad
 
+    def gauss_newton(self, nlp: NLP, smp: Samples) -> np.ndarray:
+        """2 J_r^T J_r (nx, nx) of the residuals r_ji = sqrt(T W_j w_i) tau_ji."""
+        return _squares_hessian(nlp, smp.duration, smp.tau, smp.dtau, self.weights)
+
 
 @dataclass(frozen=True)
 class Acceleration:
@@ -59,6 +67,10 @@ class Acceleration:
             grad[-1] += self.weight * nlp.weights @ (smp.qdd**2).sum(axis=1)
         return grad
 
+    def gauss_newton(self, nlp: NLP, smp: Samples) -> np.ndarray:
+        """2 J_r^T J_r (nx, nx) of the residuals r_ji = sqrt(w T W_j) qdd_ji."""
+        return _squares_hessian(nlp, smp.duration, smp.qdd, smp.dqdd, np.full(nlp.n, self.weight))
+
 
 @dataclass(frozen=True)
 class Duration:
@@ -77,6 +89,10 @@ class Duration:
         if nlp.free_time:
             grad[-1] = self.weight
         return grad
+
+    def gauss_newton(self, nlp: NLP, smp: Samples) -> np.ndarray:
+        """Zero: the term is linear in tf."""
+        return np.zeros((nlp.nx, nlp.nx))
 
 
 @dataclass(frozen=True)
@@ -99,3 +115,24 @@ class Posture:
     def gradient(self, nlp: NLP, smp: Samples) -> np.ndarray:
         """dJ/dx (nx,), exact: only the free qf entries see it."""
         return 2.0 * self.weight * (smp.q[-1] - self.preferred) @ smp.dq[-1]
+
+    def gauss_newton(self, nlp: NLP, smp: Samples) -> np.ndarray:
+        """2 w dq_f^T dq_f (nx, nx): exact, qf is linear in x."""
+        jac = smp.dq[-1]
+        return 2.0 * self.weight * (jac.T @ jac)
+
+
+def _squares_hessian(
+    nlp: NLP, T: float, value: np.ndarray, jac: np.ndarray, weights: np.ndarray
+) -> np.ndarray:
+    """2 J_r^T J_r for r_ji = sqrt(T W_j w_i) value_ji, W the Simpson weights (all positive).
+
+    With a free final time, r also depends on tf through sqrt(T): d r/d tf gains
+    r / (2 T) on top of the value's own derivative (the last column of ``jac``).
+    """
+    root = np.sqrt(T * nlp.weights)[:, None] * np.sqrt(weights)[None, :]  # (N, n)
+    jr = root[:, :, None] * jac
+    if nlp.free_time:
+        jr[:, :, -1] += (0.5 / T) * root * value
+    R = jr.reshape(-1, jac.shape[2])
+    return 2.0 * (R.T @ R)

@@ -18,7 +18,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.dynamics.inverse import inverse_dynamics, inverse_dynamics_derivatives, simpson_weights
+from planner.dynamics.inverse import (
+    inverse_dynamics,
+    inverse_dynamics_derivatives,
+    model_pool,
+    simpson_weights,
+)
 from planner.dynamics.kinematics import IKResult, inverse_kinematics
 from planner.model.basis import MAX_ORDER, Trajectory, basis_matrices
 from planner.model.problem import Problem
@@ -94,6 +99,7 @@ class NLP:
         self.nz = int(self.free_qdd0) + int(self.free_qddf) + int(self.free_final) + 2 * p.terms
         self.nx = self.n * self.nz + int(self.free_time)
         self.data = p.robot.model.createData()
+        self._pool = model_pool(p.robot)
         self.weights = simpson_weights(p.samples)
         self.grid = np.linspace(0.0, 1.0, p.samples)
         self.dense_grid = np.linspace(0.0, 1.0, (p.samples - 1) * p.check_factor + 1)
@@ -227,7 +233,7 @@ class NLP:
         values = [bases[m] @ Y / T**m for m in range(MAX_ORDER + 1)]
         t = p.t0 + T * s
         if not derivatives:
-            tau = inverse_dynamics(robot, self.data, *values[:3]) if dynamics else None
+            tau = inverse_dynamics(robot, self.data, *values[:3], pool=self._pool) if dynamics else None
             return Samples(s, t, T, *values, tau)
         # E maps one joint's free variables z_i to its coefficient column y_i.
         E = np.zeros((6 + 2 * self.fourier_terms, self.nz))

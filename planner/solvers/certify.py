@@ -71,7 +71,9 @@ def margins(nlp: NLP, x: np.ndarray, constraints: list, equalities: list = ()) -
     return out
 
 
-def refined(nlp: NLP, ctx: SolveContext, x: np.ndarray, backend: Backend) -> tuple[Outcome, NLP]:
+def refined(
+    nlp: NLP, ctx: SolveContext, x: np.ndarray, backend: Backend, screened: bool = True
+) -> tuple[Outcome, NLP]:
     """Solve, check on the dense grid, add the points around what fails, repeat.
 
     Each round screens the solver rows of torque and distance constraints at its
@@ -81,7 +83,8 @@ def refined(nlp: NLP, ctx: SolveContext, x: np.ndarray, backend: Backend) -> tup
     after it, the dense check reads every row, and the grid points within one sample
     interval of each local worst violation join the constraint points for the next
     round. Returns the last outcome (its nit/nfev summed over the rounds) and the NLP
-    with the points added.
+    with the points added. ``screened=False`` hands the back-end every row (sqp: its
+    working set screens them, exactly).
     """
     problem, constraints = nlp.problem, ctx.constraints
     dynamics = needs_dynamics(constraints)
@@ -91,12 +94,12 @@ def refined(nlp: NLP, ctx: SolveContext, x: np.ndarray, backend: Backend) -> tup
     start = x
     for round_ in range(ctx.options.refine + 1):
         objective.nlp = nlp
-        rows = nlp.evaluate(x, derivatives=False, grid="constraints", dynamics=dynamics)
+        rows = nlp.evaluate(x, derivatives=False, grid="constraints", dynamics=dynamics) if screened else None
         active = [
-            c.screen(rows) | k[None, :] if c.screened else None  # None: every row
+            c.screen(rows) | k[None, :] if c.screened and screened else None  # None: every row
             for c, k in zip(constraints, sticky, strict=True)
         ]
-        res = backend(Round(nlp, objective, constraints, ctx.equalities, active), x, ctx.options)
+        res = backend(Round(nlp, objective, constraints, ctx.equalities, active, ctx), x, ctx.options)
         nit, nfev = nit + res.nit, nfev + res.nfev
         x = np.asarray(res.x, dtype=float)
         if res.status != Status.SUCCESS:

@@ -1,7 +1,10 @@
 """``solve(problem, method=...)``: build the NLP, run a back-end, certify, report.
 
 Methods (the METHODS registry, one module per back-end):
-    ``"slsqp"`` (default, :mod:`planner.solvers.slsqp`): SLSQP, exact gradients, whitened
+    ``"sqp"`` (default, :mod:`planner.solvers.sqp`): Gauss-Newton SQP, the QP
+        subproblems to a dense QP solver over a working set of rows; 5-40x faster than
+        slsqp on the benchmarks (benchmarks/bench_solver.py), deterministic.
+    ``"slsqp"`` (:mod:`planner.solvers.slsqp`): SLSQP, exact gradients, whitened
         variables; the NLP is small and dense: a few dozen iterations.
     ``"trust-constr"`` (:mod:`planner.solvers.trust_constr`): trust-region interior point.
     ``"nelder-mead"`` (:mod:`planner.solvers.nelder_mead`): the paper's simplex search,
@@ -11,6 +14,9 @@ Inequality constraints are enforced at the samples and certified on a dense grid
 (:mod:`planner.solvers.certify`: ``refine`` rounds of added points, then ``resample``
 doublings of the samples). Equality constraints (end-effector goal, via points) are
 "eq" constraints at their instants. A plan that fails the check is never "success".
+Every solve runs with BLAS on one thread (threadpoolctl): the matrices are small, and
+the same input then gives the same trajectory bit for bit whatever
+OPENBLAS_NUM_THREADS says.
 When the back-end stops at a point that violates a constraint, phase 1
 (:mod:`planner.solvers.feasibility`) tells "infeasible" from a feasible restart.
 """
@@ -18,6 +24,7 @@ When the back-end stops at a point that violates a constraint, phase 1
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import replace
 
 import numpy as np
@@ -28,42 +35,54 @@ from planner.model.problem import Problem
 from planner.model.result import Result, Status
 from planner.nlp.assembly import problem_constraints, problem_costs, problem_equalities
 from planner.nlp.program import NLP
-from planner.solvers import nelder_mead, slsqp, trust_constr
+from planner.solvers import nelder_mead, slsqp, sqp, trust_constr
 from planner.solvers.assemble import Timing, result
 from planner.solvers.certify import Backend, refined, violations
 from planner.solvers.feasibility import diagnose, least_violation, unmet_equalities
 from planner.solvers.outcome import Options, Outcome, SolveContext
 
 BACKENDS: dict[str, Backend] = {
+    "sqp": sqp.run,
     "slsqp": slsqp.run,
     "trust-constr": trust_constr.run,
     "nelder-mead": nelder_mead.run,
 }
 METHODS = tuple(BACKENDS)
+WORKING_SET = frozenset({"sqp"})  # back-ends that take every row and screen them themselves
 
 
 def solve(
     problem: Problem,
-    method: str = "slsqp",
+    method: str = "sqp",
     *,
     maxiter: int | None = None,
     tol: float | None = None,
-    x0: np.ndarray | None = None,
+    x0: np.ndarray | Result | None = None,
     refine: int = 5,
     resample: int = 0,
+    callback: Callable[[int, float, float, float], None] | None = None,
+    time_limit: float | None = None,
 ) -> Result:
     """Plan the trajectory of ``problem``; never raises for non-convergence or infeasibility.
 
     Args:
         problem: what to plan.
         method: one of ``METHODS``.
-        maxiter: iteration limit per round (default 500; Nelder-Mead 20000).
-        tol: convergence tolerance on the scaled cost (default 1e-12; Nelder-Mead 1e-10).
-        x0: initial decision vector; default the cubic polynomial trajectory (ending at
-            the inverse-kinematics solution for an end-effector goal).
+        maxiter: iteration limit per round (default: sqp 200, slsqp 500, Nelder-Mead 20000).
+        tol: convergence tolerance on the scaled cost (default: sqp 1e-10 on the model
+            decrease, slsqp 1e-12, Nelder-Mead 1e-10).
+        x0: initial decision vector, or a previous Result for the same robot, joints and
+            number of Fourier terms (warm start); default the cubic polynomial trajectory
+            (ending at the inverse-kinematics solution for an end-effector goal).
         refine: at most this many rounds of dense-grid refinement.
         resample: if the dense check still fails after ``refine`` rounds, re-solve up to
             this many times with the samples doubled (2N - 1), from the last solution.
+        callback: sqp only: ``callback(iteration, cost, violation, step)`` once per
+            iteration, numbered across rounds: the cost [cost unit] (no regulariser),
+            the worst row violation relative to its bound's size, and the largest
+            change of a decision variable.
+        time_limit: sqp only: seconds; the solve then stops with status "time_limit"
+            and the best feasible point found.
 
     Returns:
         A Result; ``success`` is False, with ``status`` and ``message`` saying why,
@@ -71,19 +90,38 @@ def solve(
         ("constraint_violated"), or the solver stopped at a point that violates a
         constraint ("infeasible", the message names the worst one and by how much).
     """
-    options = check_options(method, maxiter, tol, refine, resample)
+    options = check_options(method, maxiter, tol, refine, resample, callback, time_limit)
+    start = time.perf_counter()
+    with _blas_controller().limit(limits=1, user_api="blas"):
+        return _solve(problem, options, x0, start)
+
+
+_CONTROLLER: list = []
+
+
+def _blas_controller():
+    """threadpoolctl's controller of the BLAS libraries loaded (made once: inspecting them costs ms)."""
+    if not _CONTROLLER:
+        from threadpoolctl import ThreadpoolController
+
+        _CONTROLLER.append(ThreadpoolController())
+    return _CONTROLLER[0]
+
+
+def _solve(problem: Problem, options: Options, x0, start: float) -> Result:
     nlp = NLP(problem)
     costs = problem_costs(problem)
     constraints = problem_constraints(problem)
     equalities = problem_equalities(problem)
-    start = time.perf_counter()
-    guess = nlp.initial_guess() if x0 is None else np.asarray(x0, dtype=float)
+    guess = nlp.initial_guess() if x0 is None else warm_start(problem, nlp, x0)
     if guess.shape != (nlp.nx,) or not np.all(np.isfinite(guess)):
         raise InvalidInputError(f"x0 must be {nlp.nx} finite numbers, got shape {guess.shape}")
     initial = nlp.evaluate(guess)
     initial_cost = sum(c.value(nlp, initial) for c in costs)
     scale = 1.0 / initial_cost if initial_cost > 1e-12 else 1.0
-    ctx = SolveContext(costs, constraints, equalities, options, scale, guess)
+    deadline = None if options.time_limit is None else start + options.time_limit
+    reg = sqp.regulariser(nlp, initial, initial_cost) if options.method == "sqp" else None
+    ctx = SolveContext(costs, constraints, equalities, options, scale, guess, deadline, reg)
     unmet = None
     if nlp.free_final and not nlp.final_configuration_guess().converged:
         unmet = unmet_equalities(nlp, equalities, guess)  # IK failed: is the goal reachable at all?
@@ -95,12 +133,42 @@ def solve(
     return result(problem, nlp, ctx, outcome, Timing(initial_cost, elapsed))
 
 
-def check_options(method: str, maxiter: object, tol: object, refine: object, resample: object) -> Options:
+def warm_start(problem: Problem, nlp: NLP, x0: object) -> np.ndarray:
+    """The decision vector of ``x0``: an array, or a Result for the same robot, joints and terms."""
+    if not isinstance(x0, Result):
+        return np.asarray(x0, dtype=float)
+    robot = problem.robot.source or problem.robot.name
+    if x0.robot != robot or tuple(x0.joints) != tuple(problem.robot.joints):
+        raise InvalidInputError(
+            f"x0 is a plan for {x0.robot} ({', '.join(x0.joints)}); "
+            f"this problem plans {robot} ({', '.join(problem.robot.joints)})"
+        )
+    terms = np.asarray(x0.trajectory.a).reshape(len(x0.joints), -1).shape[1]
+    if terms != problem.terms:
+        raise InvalidInputError(f"x0 is a plan with {terms} Fourier terms; this problem has {problem.terms}")
+    x = np.asarray(x0.x, dtype=float)
+    if x.shape != (nlp.nx,):
+        raise InvalidInputError(
+            f"x0's plan has {x.size} decision variables, this problem {nlp.nx} (other free "
+            "boundary accelerations, final configuration or final time)"
+        )
+    return x
+
+
+def check_options(
+    method: str, maxiter: object, tol: object, refine: object, resample: object,
+    callback: object = None, time_limit: object = None,
+) -> Options:  # fmt: skip
     """The validated Options of ``solve``; InvalidInputError names the first bad one."""
     method = choice(method, "method", METHODS)
     maxiter = whole(maxiter, "maxiter", 1, optional=True)
     tol = None if tol is None else positive_number(tol, "tol")
-    return Options(method, maxiter, tol, whole(refine, "refine", 0), whole(resample, "resample", 0))
+    if callback is not None and not callable(callback):
+        raise InvalidInputError("callback must be callable as callback(iteration, cost, violation, step)")
+    limit = None if time_limit is None else positive_number(time_limit, "time_limit")
+    return Options(
+        method, maxiter, tol, whole(refine, "refine", 0), whole(resample, "resample", 0), callback, limit
+    )
 
 
 def _counted(outcome: Outcome, nit: int, nfev: int) -> Outcome:
@@ -113,16 +181,19 @@ def _solve_certified(nlp: NLP, ctx: SolveContext) -> tuple[Outcome, NLP]:
     """Refined solves (doubling the samples up to ``resample`` times), then phase 1 if they fail."""
     problem, constraints, equalities = nlp.problem, ctx.constraints, ctx.equalities
     backend = BACKENDS[ctx.options.method]
+    screened = ctx.options.method not in WORKING_SET
     nit = nfev = 0
     x = ctx.guess
     for round_ in range(ctx.options.resample + 1):
         if round_:
             nlp = NLP(replace(problem, samples=2 * nlp.problem.samples - 1))
-        res, nlp = refined(nlp, ctx, x, backend)
+        res, nlp = refined(nlp, ctx, x, backend, screened)
         nit, nfev = nit + res.nit, nfev + res.nfev
         x = np.asarray(res.x, dtype=float)
         if res.status != Status.SUCCESS or not violations(nlp, x, constraints, equalities):
             break
+    if res.status == Status.TIME_LIMIT:  # no time for phase 1: the best point found, as it is
+        return _counted(res, nit, nfev), nlp
     failed = ctx.options.method != "nelder-mead" and res.status != Status.SUCCESS
     if not (failed and violations(nlp, x, constraints, equalities)):
         return _counted(res, nit, nfev), nlp
@@ -138,7 +209,7 @@ def _solve_certified(nlp: NLP, ctx: SolveContext) -> tuple[Outcome, NLP]:
         least.diagnosis, more_nit, more_nfev = diagnose(nlp, ctx, least.x)
         return _counted(least, nit + more_nit, nfev + more_nfev), nlp
     if not np.array_equal(least.x, ctx.guess):  # feasible after all: phase 2 from the feasible point
-        res, nlp = refined(nlp, ctx, least.x, backend)
+        res, nlp = refined(nlp, ctx, least.x, backend, screened)
         nit, nfev = nit + res.nit, nfev + res.nfev
         if res.status == Status.SUCCESS or not violations(nlp, res.x, constraints, equalities):
             return _counted(res, nit, nfev), nlp

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -16,6 +17,8 @@ class Options:
 
     ``maxiter`` and ``tol`` are per round (None: the back-end's default); ``refine``
     bounds the dense-grid refinement rounds, ``resample`` the re-solves with doubled samples.
+    ``callback(iteration, cost, violation, step)`` and ``time_limit`` [s] (the whole
+    solve) are honoured by the back-ends that support them (sqp).
     """
 
     method: str
@@ -23,6 +26,8 @@ class Options:
     tol: float | None = None
     refine: int = 5
     resample: int = 0
+    callback: Callable[[int, float, float, float], None] | None = None
+    time_limit: float | None = None
 
 
 @dataclass
@@ -30,7 +35,10 @@ class SolveContext:
     """What every stage of one solve shares: the costs, constraints, equalities and options.
 
     ``scale`` makes the initial guess cost 1 (the solvers see a cost of order 1);
-    ``guess`` is the initial decision vector (phase 1 restarts from it).
+    ``guess`` is the initial decision vector (phase 1 restarts from it); ``deadline`` the
+    time.perf_counter() at which ``time_limit`` runs out; ``regulariser`` the sqp
+    back-end's tiny extra cost term (never reported); ``iterations`` counts the
+    iterations reported to the callback so far, across rounds.
     """
 
     costs: list
@@ -39,6 +47,9 @@ class SolveContext:
     options: Options
     scale: float
     guess: np.ndarray
+    deadline: float | None = None
+    regulariser: object | None = None
+    iterations: int = 0
 
 
 @dataclass
@@ -46,7 +57,7 @@ class Round:
     """One back-end call: the program, its scaled objective, the constraints and their active rows.
 
     ``active[k]`` is the (rows, columns) mask of the solver rows kept of constraint k, or
-    None for every row.
+    None for every row; ``context`` the solve's shared state (deadline, callback count).
     """
 
     nlp: NLP
@@ -54,6 +65,7 @@ class Round:
     constraints: list
     equalities: list
     active: list = field(default_factory=list)
+    context: SolveContext | None = None
 
 
 @dataclass

@@ -1,0 +1,126 @@
+"""Back-end "sqp" (the default): the Gauss-Newton SQP of :mod:`planner.solvers.sqp_core`.
+
+The effort is a weighted sum of squared torques at the samples, so 2 J^T J from the
+torque Jacobian (each cost term's ``gauss_newton``) is its Hessian but for the
+second-order dynamics terms, at no extra cost; a structured secant update learns
+the rest. Every constraint row goes to the core, scaled by its column's size (its
+working set screens rows exactly, so ``refined`` hands it all of them); the
+equalities likewise. Few variables (12-200), thousands of cheap rows: each QP
+subproblem is small and dense.
+
+The objective includes a tiny regulariser (:func:`regulariser`): REGULARISER times
+the scaled cost of the initial guess, in the form of the integral of the squared
+accelerations. It keeps the Gauss-Newton matrix positive definite on joints with
+almost no inertia (wrists), whose motion effort alone leaves undetermined, so no
+``accel_weight`` is needed; it changes a plan's cost by about that share, and is
+never part of the reported cost.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planner.model.result import Status
+from planner.nlp.costs import Acceleration
+from planner.nlp.program import NLP, Samples
+from planner.solvers.common import needs_dynamics, stacked_equalities
+from planner.solvers.outcome import Options, Outcome, Round
+from planner.solvers.sqp_core import SQPOptions, SQPProblem, minimize_sqp
+
+REGULARISER = 1e-6  # share of the scaled cost (1 at the initial guess)
+STATUS = {
+    "success": Status.SUCCESS,
+    "max_iterations": Status.MAX_ITERATIONS,
+    "time_limit": Status.TIME_LIMIT,
+    "infeasible": Status.INFEASIBLE,
+    "failed": Status.FAILED,
+}
+
+
+def status_of(code: str) -> Status:
+    """The core's status string as a Status (anything unlisted is "failed")."""
+    return STATUS.get(code, Status.FAILED)
+
+
+def regulariser(nlp: NLP, smp: Samples, cost: float) -> Acceleration:
+    """w int sum_i qdd_i^2 dt, w making it REGULARISER x ``cost`` at the initial guess ``smp``."""
+    accel = nlp.integrate((smp.qdd**2).sum(axis=1), smp.duration)
+    return Acceleration(REGULARISER * (cost if cost > 1e-12 else 1.0) / max(accel, 1e-12), name="regulariser")
+
+
+def _scaled_rows(rnd: Round):
+    """g(x) >= 0 of every row of every constraint, each divided by its column's size, and J."""
+    nlp, constraints = rnd.nlp, rnd.constraints
+    if not constraints:
+        return None
+    dynamics = needs_dynamics(constraints)
+    scales = [c.column_scale() for c in constraints]
+    nx = nlp.nx
+
+    def rows(x: np.ndarray, jac: bool):
+        smp = nlp.evaluate(x, derivatives=jac, grid="constraints", dynamics=dynamics)
+        g = np.concatenate(
+            [(c.margins(smp).reshape(-1, c.columns) / s).ravel() for c, s in zip(constraints, scales)]
+        )
+        if not jac:
+            return g, None
+        J = [
+            (c.jacobian(smp).reshape(-1, c.columns, nx) / s[None, :, None]).reshape(-1, nx)
+            for c, s in zip(constraints, scales)
+        ]
+        return g, np.vstack(J)
+
+    return rows
+
+
+def _feasibility_tolerance(rnd: Round) -> float:
+    """A tenth of the tightest dense-check tolerance, in the scaled rows' units (at most 1e-8)."""
+    tols = [0.1 * c.tolerance / float(np.max(c.column_scale(), initial=1.0)) for c in rnd.constraints]
+    tols += [0.1 * e.tolerance for e in rnd.equalities]
+    return min([1e-8, *tols])
+
+
+def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
+    """One round from x: every row, the regulariser, the solve's deadline and callback."""
+    nlp, objective, ctx = rnd.nlp, rnd.objective, rnd.context
+    extra = [ctx.regulariser] if ctx is not None and ctx.regulariser is not None else []
+    costs = [*objective.costs, *extra]
+    scale = objective.scale
+
+    def value(x: np.ndarray) -> float:
+        smp = nlp.evaluate(x, derivatives=False)
+        return scale * sum(c.value(nlp, smp) for c in costs)
+
+    def derivatives(x: np.ndarray):
+        smp = nlp.evaluate(x)
+        f = scale * sum(c.value(nlp, smp) for c in costs)
+        grad = scale * sum(c.gradient(nlp, smp) for c in costs)
+        return f, grad, scale * sum(c.gauss_newton(nlp, smp) for c in costs)
+
+    eq = None
+    efun, ejac = stacked_equalities(rnd.equalities, nlp, x)
+    if efun is not None:
+
+        def eq(x: np.ndarray, jac: bool):
+            return efun(x), (ejac(x) if jac else None)
+
+    def notify(it, x, f, theta, step):
+        if ctx is None:
+            return
+        ctx.iterations += 1
+        if options.callback is not None:
+            cost = objective.value(nlp.evaluate(x, derivatives=False))
+            options.callback(ctx.iterations, float(cost), float(theta), float(step))
+
+    bounds = nlp.bounds()
+    problem = SQPProblem(
+        nlp.nx, value, derivatives, _scaled_rows(rnd), eq,
+        np.array([-np.inf if b[0] is None else b[0] for b in bounds]),
+        np.array([np.inf if b[1] is None else b[1] for b in bounds]),
+    )  # fmt: skip
+    settings = SQPOptions(
+        maxiter=options.maxiter or 200, tol=options.tol or 1e-10, feas_tol=_feasibility_tolerance(rnd),
+        deadline=None if ctx is None else ctx.deadline, callback=notify,
+    )  # fmt: skip
+    out = minimize_sqp(problem, x, settings)
+    return Outcome(np.asarray(out.x, dtype=float), status_of(out.status), out.message, out.nit, out.nfev)

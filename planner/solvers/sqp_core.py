@@ -1,0 +1,299 @@
+"""Gauss-Newton SQP for small dense NLPs with many smooth inequality rows (the "sqp" core).
+
+The problem, in the solver's own (scaled) units::
+
+    minimise f(x)  subject to  g(x) >= 0 (m rows),  h(x) = 0,  lower <= x <= upper
+
+with few variables (tens to a couple of hundred), possibly thousands of rows, and
+a positive semi-definite model Hessian H supplied by the caller (for a sum of
+squares, the Gauss-Newton matrix 2 J^T J). Nothing here knows about robots.
+
+Each iteration solves one elastic (S-l-infinity) QP subproblem::
+
+    minimise   1/2 d^T (H + mu D) d + grad^T d + rho v
+    subject to g_k + J_k d + v >= 0   (rows k of the working set)
+               |h + Jh d| <= v,   lower - x <= d <= upper - x,   0 <= v <= theta(x)
+
+where theta is the worst violation, D = diag(H) (Levenberg damping, mu adapted by
+the line search) and rho is the penalty of the exact merit function
+phi = f + rho theta. One elastic variable keeps every subproblem feasible (an
+incompatible linearisation, an infeasible start) at the price of one column. rho
+is raised ("steering") only when a larger value lets the linearised violation
+drop further; a QP that cannot reduce it at rho_max flags a stationary point of
+the violation: status "infeasible".
+
+Working set: the QP sees only a working set of rows (rows active or almost so at
+the previous subproblem, plus the most violated now); its solution is checked
+against every row's linearisation, violated rows are added and the QP is solved
+again, warm-started. The last QP is therefore the QP over all rows, exactly, at
+the cost of a few tens of rows. Measured on the README ur5 problem (36 variables,
+3,588 rows at the cubic guess): the full QP takes proxsuite (dense) 1.2 s cold,
+piqp (dense) 72-95 ms, clarabel 343 ms, osqp 23 s; the working-set QP takes
+1.9 ms with piqp, 4.4 ms with proxsuite (cold), less warm-started.
+
+Globalisation: backtracking line search on phi (Armijo on the model's predicted
+reduction), Levenberg damping raised when the full step is rejected and lowered
+when it is taken; a failed line search, subproblem or time limit returns the best
+feasible point found (never a worse one).
+
+Deterministic: no randomness, stable sorts only, single-threaded QP solvers; the
+caller keeps BLAS on one thread (see planner.solve).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from planner.solvers.qp_subproblem import Point, Step, Subproblem, violation
+
+RHO0 = 10.0  # initial penalty (cost scaled to about 1, rows scaled to their bound's size)
+RHO_MAX = 1e9
+MU0, MU_MIN, MU_MAX = 1e-6, 1e-12, 1e8  # Levenberg damping, relative to diag(H)
+ARMIJO = 1e-4
+ALPHA_MIN = 1e-4
+Rows = Callable[[np.ndarray, bool], tuple[np.ndarray, np.ndarray | None]]
+
+
+@dataclass
+class SQPProblem:
+    """The NLP as callables (see the module docstring); rows may be None when absent.
+
+    ``objective(x)`` -> f; ``derivatives(x)`` -> (f, gradient (n,), model Hessian (n, n));
+    ``inequalities(x, jacobian)`` -> (g (m,), J (m, n) or None), g >= 0 wanted;
+    ``equalities(x, jacobian)`` -> (h (p,), Jh (p, n) or None), h = 0 wanted.
+    """
+
+    nx: int
+    objective: Callable[[np.ndarray], float]
+    derivatives: Callable[[np.ndarray], tuple[float, np.ndarray, np.ndarray]]
+    inequalities: Rows | None = None
+    equalities: Rows | None = None
+    lower: np.ndarray | None = None
+    upper: np.ndarray | None = None
+
+
+@dataclass
+class SQPOptions:
+    """maxiter: QP subproblems at most; tol: stationarity (model decrease) relative to 1 + |f|;
+    feas_tol: worst row violation accepted; deadline: time.perf_counter() value at which to stop;
+    callback(iteration, x, f, violation, step) once per iteration; qp: one of QP_BACKENDS.
+    """
+
+    maxiter: int = 200
+    tol: float = 1e-10
+    feas_tol: float = 1e-9
+    deadline: float | None = None
+    callback: Callable[[int, np.ndarray, float, float, float], None] | None = None
+    qp: str = "daqp"
+
+
+@dataclass
+class SQPOutcome:
+    """x: the point returned; status: success, max_iterations, time_limit, infeasible, failed."""
+
+    x: np.ndarray
+    status: str
+    message: str
+    nit: int
+    nfev: int
+    cost: float
+    violation: float
+    history: list[tuple[int, float, float, float]] = field(default_factory=list)
+
+
+def minimize_sqp(problem: SQPProblem, x0: np.ndarray, options: SQPOptions | None = None) -> SQPOutcome:
+    """Run the SQP from ``x0``; never raises for non-convergence (see SQPOutcome.status)."""
+    opt = options or SQPOptions()
+    n = problem.nx
+    lo = np.full(n, -np.inf) if problem.lower is None else np.asarray(problem.lower, dtype=float)
+    hi = np.full(n, np.inf) if problem.upper is None else np.asarray(problem.upper, dtype=float)
+    x = np.clip(np.asarray(x0, dtype=float), lo, hi)
+    sub = Subproblem(opt.qp)
+    nfev = 0
+    empty = np.zeros(0)
+
+    def rows(fn: Rows | None, x: np.ndarray, jac: bool):
+        if fn is None:
+            return empty, (np.zeros((0, n)) if jac else None)
+        return fn(x, jac)
+
+    def trial(x: np.ndarray) -> Point:
+        g, _ = rows(problem.inequalities, x, False)
+        h, _ = rows(problem.equalities, x, False)
+        return Point(x, float(problem.objective(x)), g, h, violation(g, h))
+
+    def full(x: np.ndarray) -> Point:
+        f, grad, H = problem.derivatives(x)
+        g, J = rows(problem.inequalities, x, True)
+        h, Jh = rows(problem.equalities, x, True)
+        return Point(x, float(f), g, h, violation(g, h), grad, H, J, Jh)
+
+    p = full(x)
+    nfev += 1
+    best: Point | None = p if p.theta <= opt.feas_tol else None
+    rho, mu = RHO0, MU0
+    S = np.zeros((n, n))  # secant estimate of the Lagrangian Hessian minus the model Hessian
+    secant = False  # whether the model uses S (NL2SOL's choice: whichever predicted better)
+    history: list[tuple[int, float, float, float]] = []
+    status, message = "max_iterations", f"iteration limit ({opt.maxiter}) reached"
+    it = 0
+
+    def record(step: float) -> None:
+        history.append((it, p.f, p.theta, step))
+        if opt.callback is not None:
+            opt.callback(it, p.x, p.f, p.theta, step)
+
+    while it < opt.maxiter:
+        if opt.deadline is not None and time.perf_counter() >= opt.deadline:
+            status, message = "time_limit", "the time limit was reached"
+            break
+        it += 1
+        if not (np.isfinite(p.f) and np.all(np.isfinite(p.grad)) and np.all(np.isfinite(p.H))):
+            status, message = "failed", "the cost or its derivatives are not finite"
+            break
+        B = _positive_model(p.H, S) if secant else p.H
+        diag = np.maximum(np.diag(p.H), 1e-12 * max(float(np.max(np.diag(p.H))), 1e-300))
+        Hk = B + mu * np.diag(diag)
+        step = sub.solve(p, Hk, rho, lo, hi)
+        if step.ok and step.v > opt.feas_tol:  # steering: does a larger penalty reduce it further?
+            while rho < RHO_MAX:
+                again = sub.solve(p, Hk, rho * 10.0, lo, hi)
+                if not again.ok or again.v > step.v - 0.1 * max(step.v - opt.feas_tol, 0.0):
+                    break
+                rho, step = rho * 10.0, again
+                if step.v <= opt.feas_tol:
+                    break
+        if not step.ok:
+            mu = max(10.0 * mu, 1e-8)
+            if mu > MU_MAX:
+                status, message = "failed", "the QP subproblem could not be solved"
+                break
+            record(0.0)
+            continue
+        d, v = step.d, step.v
+        gd, dHd = float(p.grad @ d), float(d @ Hk @ d)
+        scale = opt.tol * (1.0 + abs(p.f))
+        tiny = float(np.max(np.abs(d), initial=0.0)) <= 1e-14 * (1.0 + float(np.max(np.abs(p.x))))
+        if (
+            p.theta <= opt.feas_tol
+            and v <= opt.feas_tol
+            and ((abs(gd) <= scale and 0.5 * dHd <= scale) or tiny)
+        ):
+            status, message = "success", "converged: stationary and feasible"
+            record(0.0)
+            break
+        if p.theta > opt.feas_tol and v >= p.theta * (1.0 - 1e-9) and rho >= RHO_MAX:
+            status, message = "infeasible", "the linearised constraints cannot reduce the violation"
+            record(0.0)
+            break
+        pred = -(gd + 0.5 * dHd) + rho * (p.theta - v)
+        phi = p.f + rho * p.theta
+        alpha, accepted = 1.0, None
+        while alpha >= ALPHA_MIN and pred > 0:
+            t = trial(np.clip(p.x + alpha * d, lo, hi))
+            nfev += 1
+            phit = t.f + rho * t.theta
+            if np.isfinite(phit) and phit <= phi - ARMIJO * alpha * pred:
+                accepted = t
+                break
+            alpha *= 0.5
+        if accepted is None:
+            if pred <= 0 and p.theta <= opt.feas_tol:  # no model decrease left: converged
+                status, message = "success", "converged: no further decrease predicted"
+                record(0.0)
+                break
+            mu = max(10.0 * mu, 1e-6)
+            S *= 0.5  # the secant part may be what misleads the model
+            if mu > MU_MAX:
+                status, message = "failed", "the line search failed"
+                break
+            record(0.0)
+            continue
+        ratio = (phi - (accepted.f + rho * accepted.theta)) / max(alpha * pred, 1e-300)
+        if alpha == 1.0 and ratio > 0.5:
+            mu = max(mu / 10.0, MU_MIN)
+        elif alpha < 1.0:
+            mu = min(mu * 4.0, MU_MAX)
+        old = p
+        p = full(accepted.x)
+        nfev += 1
+        secant = _prefer_secant(old, p, step, S)
+        S = _secant(S, old, p, step)
+        if p.theta <= opt.feas_tol and (best is None or p.f <= best.f):
+            best = p
+        record(float(np.max(np.abs(p.x - old.x))))
+    if status != "success" and best is not None and (p.theta > opt.feas_tol or best.f < p.f):
+        p = best
+    return SQPOutcome(p.x, status, message, it, nfev, p.f, p.theta, history)
+
+
+def _lagrangian_gradient(p: Point, step: Step) -> np.ndarray:
+    """grad f - J^T lam - Jh^T lam_eq at ``p`` with the multipliers of ``step``."""
+    out = p.grad.copy()
+    if step.rows.size:
+        out -= p.J[step.rows].T @ step.lam
+    if step.lam_eq.size:
+        out -= p.Jh.T @ step.lam_eq
+    return out
+
+
+def _lagrangian(p: Point, step: Step) -> float:
+    out = p.f
+    if step.rows.size:
+        out -= float(step.lam @ p.g[step.rows])
+    if step.lam_eq.size:
+        out -= float(step.lam_eq @ p.h)
+    return out
+
+
+def _prefer_secant(old: Point, new: Point, step: Step, S: np.ndarray) -> bool:
+    """True when H + S predicted the Lagrangian's change along the last step better than H."""
+    s = new.x - old.x
+    actual = _lagrangian(new, step) - _lagrangian(old, step)
+    linear = float(_lagrangian_gradient(old, step) @ s)
+    plain = linear + 0.5 * float(s @ old.H @ s)
+    augmented = plain + 0.5 * float(s @ S @ s)
+    return abs(augmented - actual) < abs(plain - actual)
+
+
+def _secant(S: np.ndarray, old: Point, new: Point, step: Step) -> np.ndarray:
+    """Structured secant update (Dennis, Gay and Welsch's, sized as in NL2SOL) of S.
+
+    The model Hessian is H(x) + S: H the caller's Gauss-Newton matrix, S what it
+    misses (second derivatives of the residuals, constraint curvature), learned
+    from the Lagrangian's gradient change y along the step s: (H(x+) + S+) s = y.
+    """
+    s = new.x - old.x
+    y = _lagrangian_gradient(new, step) - _lagrangian_gradient(old, step)
+    ys = float(y @ s)
+    if not np.isfinite(ys) or ys <= 1e-12 * float(np.linalg.norm(y) * np.linalg.norm(s)):
+        return S
+    target = y - new.H @ s  # what S s should be
+    sSs = float(s @ S @ s)
+    if sSs != 0.0:
+        S = S * min(1.0, abs(float(s @ target)) / abs(sSs))
+    r = target - S @ s
+    rs = float(r @ s)
+    S = S + (np.outer(r, y) + np.outer(y, r)) / ys - (rs / ys**2) * np.outer(y, y)
+    return 0.5 * (S + S.T)
+
+
+def _positive_model(H: np.ndarray, S: np.ndarray) -> np.ndarray:
+    """H + t S for the largest t in 1, 1/2, 1/4, ... (else 0) that is positive definite."""
+    if not np.any(S):
+        return H
+    floor = 1e-10 * max(float(np.max(np.diag(H))), 1e-300)
+    eye = floor * np.eye(H.shape[0])
+    t = 1.0
+    for _ in range(8):
+        B = H + t * S
+        try:
+            np.linalg.cholesky(B - eye)
+            return B
+        except np.linalg.LinAlgError:
+            t *= 0.5
+    return H
