@@ -1,7 +1,16 @@
-"""Robots for fourier-planner: URDF files, example-robot-data, the paper's two-link arm."""
+"""Robots for fourier-planner: URDF files, example-robot-data, the paper's two-link arm, planar chains."""
 
+from robots.chain import chain_urdf
 from robots.loader import example_robot_names, load
 from robots.model import Robot, plannable_joints
 from robots.two_link import TWO_LINK_NAME, two_link_urdf
 
-__all__ = ["TWO_LINK_NAME", "Robot", "example_robot_names", "load", "plannable_joints", "two_link_urdf"]
+__all__ = [
+    "TWO_LINK_NAME",
+    "Robot",
+    "chain_urdf",
+    "example_robot_names",
+    "load",
+    "plannable_joints",
+    "two_link_urdf",
+]

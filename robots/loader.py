@@ -10,6 +10,7 @@ import numpy as np
 import pinocchio as pin
 
 from planner.exceptions import RobotLoadError
+from robots.chain import CHAIN_PATTERN, chain_urdf
 from robots.model import Robot, reduce
 from robots.two_link import TWO_LINK_NAME, two_link_urdf
 
@@ -23,7 +24,7 @@ def example_robot_names() -> list[str]:
 
 def _describe_allowed() -> str:
     return (
-        f"a URDF file path, '{TWO_LINK_NAME}', "
+        f"a URDF file path, '{TWO_LINK_NAME}', 'chain-N' (N unit links), "
         "or an example-robot-data name such as ur5, panda, kinova, z1, talos_arm"
     )
 
@@ -37,7 +38,8 @@ def load(
     """Load a robot and keep only the planned joints free.
 
     Args:
-        spec: a URDF file path, ``"two-link"`` (the paper's Figure 1 arm), or an
+        spec: a URDF file path, ``"two-link"`` (the paper's Figure 1 arm), ``"chain-N"``
+            (a planar chain of N unit links, :mod:`robots.chain`), or an
             example-robot-data name (``"ur5"``, ``"panda"``, ``"kinova"``, ...).
         joints: joint names to plan, in model order; default: every 1-dof joint
             except gripper and finger joints. The others are locked.
@@ -46,8 +48,9 @@ def load(
             default: the robot's reference posture (example-robot-data) or neutral.
     """
     text = os.fspath(spec)
-    if text == TWO_LINK_NAME:
-        xml = two_link_urdf()
+    chain = CHAIN_PATTERN.fullmatch(text)
+    if text == TWO_LINK_NAME or chain:
+        xml = two_link_urdf() if chain is None else chain_urdf(int(chain.group(1)))
         model = pin.buildModelFromXML(xml)
         visual = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.VISUAL)
         collision = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.COLLISION)

@@ -27,8 +27,9 @@ def inverse_dynamics(
     model = robot.model
     config = robot.configuration(q)
     if pool is not None:
-        return pin.rneaInParallel(1, pool, config.T.copy(order="F"), qd.T.copy(order="F"),
-                                  qdd.T.copy(order="F")).T.copy()  # fmt: skip
+        out = pin.rneaInParallel(1, pool, config.T.copy(order="F"), qd.T.copy(order="F"),
+                                 qdd.T.copy(order="F"))  # fmt: skip
+        return np.asarray(out).reshape(qd.shape[1], qd.shape[0]).T.copy()  # (n, N); 1-d if n = 1
     tau = np.empty_like(qd)
     for j in range(q.shape[0]):
         tau[j] = pin.rnea(model, data, config[j], qd[j], qdd[j])

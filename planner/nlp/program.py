@@ -14,7 +14,7 @@ finite differences are used.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -87,7 +87,7 @@ class NLP:
     ``"events"`` (the instants of the goal and via points, if any).
     """
 
-    def __init__(self, problem: Problem, extra_s: np.ndarray = ()) -> None:
+    def __init__(self, problem: Problem, extra_s: np.ndarray = (), _parent: NLP | None = None) -> None:
         self.problem = problem
         p = problem
         self.n = p.n
@@ -111,21 +111,37 @@ class NLP:
         self.event_s = event_instants(p)
         if self.event_s.size:
             self._grids["events"] = self.event_s
+        inherited = {} if _parent is None else _parent._bases  # same problem: same fixed grids
         self._bases = {
-            name: [basis_matrices(g, p.terms, m) for m in range(MAX_ORDER + 1)]
+            name: inherited[name]
+            if name != "constraints" and name in inherited
+            else [basis_matrices(g, p.terms, m) for m in range(MAX_ORDER + 1)]
             for name, g in self._grids.items()
         }
+        # Where the samples sit in the "constraints" grid (see on_samples).
+        self._sample_rows = np.searchsorted(self._grids.get("constraints", self.grid), self.grid)
         # Rows of the coefficient vector y that the free variables of one joint fill.
         rows = ([2] if self.free_qdd0 else []) + ([5] if self.free_qddf else [])
         self._accel_rows = rows
         rows = rows + ([3] if self.free_final else [])
         self._z_rows = np.array(rows + list(range(6, 6 + 2 * p.terms)), dtype=int)
         self._cache: dict[str, tuple[bytes, Samples]] = {}
-        self._ik: IKResult | None = None
+        self._ik: IKResult | None = None if _parent is None else _parent._ik
 
     def with_extra_points(self, s: np.ndarray) -> NLP:
         """The same NLP with constraints also enforced at normalised times ``s``."""
-        return NLP(self.problem, np.concatenate([self.extra_s, np.asarray(s, dtype=float)]))
+        return NLP(self.problem, np.concatenate([self.extra_s, np.asarray(s, dtype=float)]), _parent=self)
+
+    def on_samples(self, smp: Samples) -> Samples:
+        """The sample-grid rows of ``smp``, evaluated on the "constraints" grid (which holds them).
+
+        One evaluation on the constraints grid then serves the cost and the rows alike.
+        """
+        if len(smp.s) == len(self.grid):
+            return smp
+        rows = self._sample_rows
+        return Samples(*(v[rows] if isinstance(v, np.ndarray) else v for v in
+                         (getattr(smp, f.name) for f in fields(Samples))))  # fmt: skip
 
     # -- decision vector -------------------------------------------------------
     def bounds(self) -> list[tuple[float | None, float | None]]:

@@ -49,6 +49,8 @@ def result(problem: Problem, nlp: NLP, ctx: SolveContext, outcome: Outcome, timi
     worst = margins(nlp, x, ctx.constraints, ctx.equalities)
     status, message = final_status(outcome, ranked(nlp, x, ctx.constraints, ctx.equalities))
     extra: dict = {"constraint_points_added": int(nlp.extra_s.size)}
+    if nlp.extra_s.size:  # a warm start from this Result starts with them (see solve's x0)
+        extra["constraint_points"] = [float(s) for s in nlp.extra_s]
     extra.update(_extra(problem, nlp, ctx.constraints))
     return Result(
         robot=problem.robot.source or problem.robot.name,

@@ -72,8 +72,9 @@ def solve(
         tol: convergence tolerance on the scaled cost (default: sqp 1e-10 on the model
             decrease, slsqp 1e-12, Nelder-Mead 1e-10).
         x0: initial decision vector, or a previous Result for the same robot, joints and
-            number of Fourier terms (warm start); default the cubic polynomial trajectory
-            (ending at the inverse-kinematics solution for an end-effector goal).
+            number of Fourier terms (warm start: its dense-check points are kept too);
+            default the cubic polynomial trajectory (ending at the inverse-kinematics
+            solution for an end-effector goal).
         refine: at most this many rounds of dense-grid refinement.
         resample: if the dense check still fails after ``refine`` rounds, re-solve up to
             this many times with the samples doubled (2N - 1), from the last solution.
@@ -114,6 +115,10 @@ def _solve(problem: Problem, options: Options, x0, start: float) -> Result:
     constraints = problem_constraints(problem)
     equalities = problem_equalities(problem)
     guess = nlp.initial_guess() if x0 is None else warm_start(problem, nlp, x0)
+    if isinstance(x0, Result) and x0.extra.get("samples", problem.samples) == problem.samples:
+        points = np.asarray(x0.extra.get("constraint_points", ()), dtype=float)
+        if points.size:  # the previous plan's certification points: no need to find them again
+            nlp = nlp.with_extra_points(points)
     if guess.shape != (nlp.nx,) or not np.all(np.isfinite(guess)):
         raise InvalidInputError(f"x0 must be {nlp.nx} finite numbers, got shape {guess.shape}")
     initial = nlp.evaluate(guess)

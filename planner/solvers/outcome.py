@@ -38,7 +38,8 @@ class SolveContext:
     ``guess`` is the initial decision vector (phase 1 restarts from it); ``deadline`` the
     time.perf_counter() at which ``time_limit`` runs out; ``regulariser`` the sqp
     back-end's tiny extra cost term (never reported); ``iterations`` counts the
-    iterations reported to the callback so far, across rounds.
+    iterations reported to the callback so far, across rounds; ``warm`` what a back-end
+    hands on to its next round (sqp: its secant model and penalty).
     """
 
     costs: list
@@ -50,6 +51,7 @@ class SolveContext:
     deadline: float | None = None
     regulariser: object | None = None
     iterations: int = 0
+    warm: object | None = None
 
 
 @dataclass

@@ -160,16 +160,24 @@ class Subproblem:
         xhi = np.full(n + 1, BIG)
         xlo[n], xhi[n] = 0.0, max(p.theta, 0.0)
         self.qp_solves += 1
+
+        def feasible(y: np.ndarray) -> bool:  # the QP solver's answer meets its own rows
+            cy, tol = C @ y, 1e-8 * (1.0 + np.abs(lower))
+            return bool(np.all(np.isfinite(y)) and np.all(cy >= lower - tol)
+                        and np.all(cy <= upper + 1e-8 * (1.0 + np.abs(upper)))
+                        and -1e-8 <= y[n] <= xhi[n] + 1e-8)  # fmt: skip
+
         if self.backend == "daqp":
             y, z, ok = self._daqp(H, q, C, lower, upper, xlo, xhi)
-            if not ok:  # cycling on degenerate rows (neighbouring samples): interior point instead
+            if not (ok and feasible(y)):  # cycling on degenerate rows (neighbouring samples)
                 self.fallbacks += 1
                 y, z, ok = self._piqp(H, q, C, lower, upper, xlo, xhi)
         elif self.backend == "piqp":
             y, z, ok = self._piqp(H, q, C, lower, upper, xlo, xhi)
         else:
             y, z, ok = self._proxsuite(H, q, C, lower, upper, xlo, xhi, rows)
-        return y[:n].copy(), max(float(y[n]), 0.0), z, ok
+        ok = ok and feasible(y)
+        return y[:n].copy(), min(max(float(y[n]), 0.0), xhi[n]), z, ok
 
     def _proxsuite(self, H, q, C, lower, upper, xlo, xhi, rows):
         from proxsuite import proxqp

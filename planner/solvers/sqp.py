@@ -87,12 +87,14 @@ def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
     costs = [*objective.costs, *extra]
     scale = objective.scale
 
+    # One evaluation on the "constraints" grid (the samples and the points added) serves
+    # the cost and the rows; the rows' own evaluate() then hits its cache.
     def value(x: np.ndarray) -> float:
-        smp = nlp.evaluate(x, derivatives=False)
+        smp = nlp.on_samples(nlp.evaluate(x, derivatives=False, grid="constraints"))
         return scale * sum(c.value(nlp, smp) for c in costs)
 
     def derivatives(x: np.ndarray):
-        smp = nlp.evaluate(x)
+        smp = nlp.on_samples(nlp.evaluate(x, grid="constraints"))
         f = scale * sum(c.value(nlp, smp) for c in costs)
         grad = scale * sum(c.gradient(nlp, smp) for c in costs)
         return f, grad, scale * sum(c.gauss_newton(nlp, smp) for c in costs)
@@ -121,6 +123,9 @@ def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
     settings = SQPOptions(
         maxiter=options.maxiter or 200, tol=options.tol or 1e-10, feas_tol=_feasibility_tolerance(rnd),
         deadline=None if ctx is None else ctx.deadline, callback=notify,
+        state=None if ctx is None else ctx.warm,
     )  # fmt: skip
     out = minimize_sqp(problem, x, settings)
+    if ctx is not None:  # the next round (more points) starts with this one's model and penalty
+        ctx.warm = out.state
     return Outcome(np.asarray(out.x, dtype=float), status_of(out.status), out.message, out.nit, out.nfev)

@@ -51,8 +51,8 @@ import numpy as np
 from planner.solvers.qp_subproblem import Point, Step, Subproblem, violation
 
 RHO0 = 10.0  # initial penalty (cost scaled to about 1, rows scaled to their bound's size)
-RHO_MAX = 1e9
-MU0, MU_MIN, MU_MAX = 1e-6, 1e-12, 1e8  # Levenberg damping, relative to diag(H)
+RHO_MAX = 1e6  # beyond it the QP solvers lose accuracy (v against |u|^2 / 2)
+MU0, MU_MIN, MU_MAX = 1e-8, 1e-12, 1e8  # Levenberg damping, relative to diag(H)
 ARMIJO = 1e-4
 ALPHA_MIN = 1e-4
 Rows = Callable[[np.ndarray, bool], tuple[np.ndarray, np.ndarray | None]]
@@ -80,7 +80,8 @@ class SQPProblem:
 class SQPOptions:
     """maxiter: QP subproblems at most; tol: stationarity (model decrease) relative to 1 + |f|;
     feas_tol: worst row violation accepted; deadline: time.perf_counter() value at which to stop;
-    callback(iteration, x, f, violation, step) once per iteration; qp: one of QP_BACKENDS.
+    callback(iteration, x, f, violation, step) once per iteration; qp: one of QP_BACKENDS;
+    state: an outcome's ``state`` (secant model, penalty, damping) to start from.
     """
 
     maxiter: int = 200
@@ -89,6 +90,7 @@ class SQPOptions:
     deadline: float | None = None
     callback: Callable[[int, np.ndarray, float, float, float], None] | None = None
     qp: str = "daqp"
+    state: dict | None = None
 
 
 @dataclass
@@ -103,6 +105,7 @@ class SQPOutcome:
     cost: float
     violation: float
     history: list[tuple[int, float, float, float]] = field(default_factory=list)
+    state: dict = field(default_factory=dict)
 
 
 def minimize_sqp(problem: SQPProblem, x0: np.ndarray, options: SQPOptions | None = None) -> SQPOutcome:
@@ -138,9 +141,13 @@ def minimize_sqp(problem: SQPProblem, x0: np.ndarray, options: SQPOptions | None
     rho, mu = RHO0, MU0
     S = np.zeros((n, n))  # secant estimate of the Lagrangian Hessian minus the model Hessian
     secant = False  # whether the model uses S (NL2SOL's choice: whichever predicted better)
+    warm = opt.state or {}
+    if np.shape(warm.get("S")) == (n, n):  # a previous run on the same variables
+        S, secant = np.array(warm["S"], dtype=float), bool(warm["secant"])
+        rho, mu = float(warm["rho"]), float(warm["mu"])
     history: list[tuple[int, float, float, float]] = []
     status, message = "max_iterations", f"iteration limit ({opt.maxiter}) reached"
-    it = 0
+    it = stalls = 0
 
     def record(step: float) -> None:
         history.append((it, p.f, p.theta, step))
@@ -159,14 +166,19 @@ def minimize_sqp(problem: SQPProblem, x0: np.ndarray, options: SQPOptions | None
         diag = np.maximum(np.diag(p.H), 1e-12 * max(float(np.max(np.diag(p.H))), 1e-300))
         Hk = B + mu * np.diag(diag)
         step = sub.solve(p, Hk, rho, lo, hi)
-        if step.ok and step.v > opt.feas_tol:  # steering: does a larger penalty reduce it further?
-            while rho < RHO_MAX:
-                again = sub.solve(p, Hk, rho * 10.0, lo, hi)
-                if not again.ok or again.v > step.v - 0.1 * max(step.v - opt.feas_tol, 0.0):
-                    break
-                rho, step = rho * 10.0, again
-                if step.v <= opt.feas_tol:
-                    break
+        stuck = False  # no step can reduce the linearised violation
+        if step.ok and step.v > opt.feas_tol:
+            # Steering: the least linearised violation (penalty RHO_MAX), then the smallest
+            # penalty (x10 steps) whose step gets most of that reduction.
+            least = sub.solve(p, Hk, RHO_MAX, lo, hi) if rho < RHO_MAX else step
+            if least.ok:
+                stuck = least.v >= p.theta * (1.0 - 1e-6) - 1e-14
+                target = least.v + 0.1 * max(p.theta - least.v, 0.0)
+                while not stuck and step.v > max(target, opt.feas_tol) and rho < RHO_MAX:
+                    rho = min(10.0 * rho, RHO_MAX)
+                    step = least if rho >= RHO_MAX else sub.solve(p, Hk, rho, lo, hi)
+                    if not step.ok:
+                        break
         if not step.ok:
             mu = max(10.0 * mu, 1e-8)
             if mu > MU_MAX:
@@ -184,12 +196,22 @@ def minimize_sqp(problem: SQPProblem, x0: np.ndarray, options: SQPOptions | None
             and ((abs(gd) <= scale and 0.5 * dHd <= scale) or tiny)
         ):
             status, message = "success", "converged: stationary and feasible"
+            final = trial(np.clip(p.x + d, lo, hi))  # the last (tiny) step, if it does no harm
+            nfev += 1
+            if final.theta <= opt.feas_tol and final.f <= p.f:
+                p = _with_derivatives_of(final, p)
             record(0.0)
             break
-        if p.theta > opt.feas_tol and v >= p.theta * (1.0 - 1e-9) and rho >= RHO_MAX:
-            status, message = "infeasible", "the linearised constraints cannot reduce the violation"
+        if stuck and p.theta > opt.feas_tol:
+            stalls += 1
+            if stalls >= 2:  # twice in a row (once could be the damping's doing)
+                status, message = "infeasible", "no step reduces the worst violation (a local minimum of it)"
+                record(0.0)
+                break
+            mu = max(10.0 * mu, 1e-6)
             record(0.0)
-            break
+            continue
+        stalls = 0
         pred = -(gd + 0.5 * dHd) + rho * (p.theta - v)
         phi = p.f + rho * p.theta
         alpha, accepted = 1.0, None
@@ -200,6 +222,20 @@ def minimize_sqp(problem: SQPProblem, x0: np.ndarray, options: SQPOptions | None
             if np.isfinite(phit) and phit <= phi - ARMIJO * alpha * pred:
                 accepted = t
                 break
+            if alpha == 1.0 and (p.g.size or p.h.size) and np.all(np.isfinite(t.g)):
+                # Second-order correction (against the Maratos effect of curved rows: torque
+                # limits, distances, goals): the same QP with the rows' constants shifted by
+                # their linearisation error along d, tried once at full length.
+                shifted = Point(p.x, p.f, t.g - p.J @ d, t.h - p.Jh @ d, 0.0, p.grad, p.H, p.J, p.Jh)
+                shifted.theta = violation(shifted.g, shifted.h)
+                soc = sub.solve(shifted, Hk, rho, lo, hi)
+                if soc.ok:
+                    t = trial(np.clip(p.x + soc.d, lo, hi))
+                    nfev += 1
+                    phit = t.f + rho * t.theta
+                    if np.isfinite(phit) and phit <= phi - ARMIJO * pred:
+                        accepted = t
+                        break
             alpha *= 0.5
         if accepted is None:
             if pred <= 0 and p.theta <= opt.feas_tol:  # no model decrease left: converged
@@ -214,9 +250,9 @@ def minimize_sqp(problem: SQPProblem, x0: np.ndarray, options: SQPOptions | None
             record(0.0)
             continue
         ratio = (phi - (accepted.f + rho * accepted.theta)) / max(alpha * pred, 1e-300)
-        if alpha == 1.0 and ratio > 0.5:
+        if alpha == 1.0 and ratio > 0.5:  # the model is good: trust it more
             mu = max(mu / 10.0, MU_MIN)
-        elif alpha < 1.0:
+        elif alpha < 0.25 or ratio < 0.1:  # much worse than predicted: damp
             mu = min(mu * 4.0, MU_MAX)
         old = p
         p = full(accepted.x)
@@ -228,7 +264,13 @@ def minimize_sqp(problem: SQPProblem, x0: np.ndarray, options: SQPOptions | None
         record(float(np.max(np.abs(p.x - old.x))))
     if status != "success" and best is not None and (p.theta > opt.feas_tol or best.f < p.f):
         p = best
-    return SQPOutcome(p.x, status, message, it, nfev, p.f, p.theta, history)
+    state = {"S": S, "secant": secant, "rho": rho, "mu": mu}
+    return SQPOutcome(p.x, status, message, it, nfev, p.f, p.theta, history, state)
+
+
+def _with_derivatives_of(t: Point, p: Point) -> Point:
+    """Trial point ``t`` with the derivatives of the nearby point ``p`` (only read for reporting)."""
+    return Point(t.x, t.f, t.g, t.h, t.theta, p.grad, p.H, p.J, p.Jh)
 
 
 def _lagrangian_gradient(p: Point, step: Step) -> np.ndarray:
@@ -283,17 +325,18 @@ def _secant(S: np.ndarray, old: Point, new: Point, step: Step) -> np.ndarray:
 
 
 def _positive_model(H: np.ndarray, S: np.ndarray) -> np.ndarray:
-    """H + t S for the largest t in 1, 1/2, 1/4, ... (else 0) that is positive definite."""
+    """H + S with its eigenvalues raised to a floor where below (see the comment).
+
+    The secant part may be indefinite (second derivatives of torques, curved rows);
+    clipping keeps what it adds along positive directions and makes the QP convex.
+    """
     if not np.any(S):
         return H
-    floor = 1e-10 * max(float(np.max(np.diag(H))), 1e-300)
-    eye = floor * np.eye(H.shape[0])
-    t = 1.0
-    for _ in range(8):
-        B = H + t * S
-        try:
-            np.linalg.cholesky(B - eye)
-            return B
-        except np.linalg.LinAlgError:
-            t *= 0.5
-    return H
+    w, V = np.linalg.eigh(H + S)
+    if w.min() > 0.0 and w.min() >= 1e-12 * w.max():
+        return H + S
+    # Clip at half the least curvature of H itself (the regulariser's, along wrists).
+    floor = max(0.5 * float(np.linalg.eigvalsh(H)[0]), 1e-14 * max(float(np.max(np.diag(H))), 1e-300))
+    if w.min() >= floor:
+        return H + S
+    return (V * np.maximum(w, floor)) @ V.T

@@ -1,0 +1,157 @@
+"""The default back-end "sqp": KKT points, determinism, progress, time limit, warm start, robustness."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import robots
+from planner import Problem, solve
+from planner.exceptions import InvalidInputError
+from planner.model.paper import example1
+from planner.model.result import Status
+from planner.solvers import METHODS
+
+ROOT = Path(__file__).resolve().parents[2]
+UR5_MOTION = ([0.0, -1.2, 1.0, -1.4, -1.5, 0.0], [0.6, -1.0, 0.8, -1.2, -1.3, 0.3])
+UR5_SLSQP_COST = 857.64  # issue 10: SLSQP's cost on the README ur5 problem (URDF limits on)
+
+
+@pytest.fixture(scope="module")
+def ur5_problem():
+    return Problem(robots.load("ur5"), *UR5_MOTION, tf=2.0)
+
+
+@pytest.fixture(scope="module")
+def ur5_result(ur5_problem):
+    return solve(ur5_problem)
+
+
+def test_sqp_is_the_default_and_the_others_stay_selectable():
+    assert METHODS[0] == "sqp"
+    assert {"slsqp", "trust-constr", "nelder-mead"} <= set(METHODS)
+
+
+def test_example1_reaches_slsqps_kkt_point():
+    problem = example1("unconstrained")
+    mine, theirs = solve(problem), solve(problem, method="slsqp")
+    assert mine.success and mine.method == "sqp"
+    assert mine.cost <= 97.49  # issue 10's target (slsqp: 97.4879)
+    # The regulariser (1e-6 of the guess's cost, 282) moves the optimum by ~1e-6 relative
+    # at most; the trajectories agree to a fraction of a degree.
+    assert mine.cost == pytest.approx(theirs.cost, rel=1e-6)
+    np.testing.assert_allclose(mine.q, theirs.q, atol=2e-3)
+
+
+def test_ur5_readme_problem_matches_slsqps_cost(ur5_result):
+    assert ur5_result.success, ur5_result.message
+    # No worse than SLSQP's 857.64 by more than 0.1 % (issue 10), and not suspiciously lower.
+    assert UR5_SLSQP_COST * 0.999 <= ur5_result.cost <= UR5_SLSQP_COST * 1.001
+    assert min(ur5_result.margins.values()) >= -1e-6
+
+
+def test_same_result_bit_for_bit_run_after_run(ur5_problem, ur5_result):
+    again = solve(ur5_problem)
+    np.testing.assert_array_equal(again.x, ur5_result.x)
+    assert again.nit == ur5_result.nit
+
+
+SCRIPT = """
+import sys, robots
+from planner import Problem, solve
+p = Problem(robots.load("ur5"), [0, -1.2, 1, -1.4, -1.5, 0], [0.6, -1, 0.8, -1.2, -1.3, 0.3], tf=2.0)
+solve(p).save(sys.argv[1])
+"""
+
+
+def test_same_trajectory_with_one_and_two_blas_threads(tmp_path):
+    files = []
+    for threads in ("1", "2"):
+        out = tmp_path / f"plan{threads}.json"
+        env = {**os.environ, "OPENBLAS_NUM_THREADS": threads, "OMP_NUM_THREADS": threads,
+               "PYTHONPATH": str(ROOT)}  # fmt: skip
+        subprocess.run([sys.executable, "-c", SCRIPT, str(out)], check=True, env=env, cwd=ROOT, timeout=300)
+        files.append(json.loads(out.read_text()))
+    a, b = files
+    assert a["parameters"] == b["parameters"]  # the closed form, every digit
+    assert a["tau"] == b["tau"] and a["cost"] == b["cost"]
+
+
+def test_callback_once_per_iteration(ur5_problem, ur5_result):
+    calls = []
+    res = solve(ur5_problem, callback=lambda *a: calls.append(a))
+    assert len(calls) == res.nit
+    assert [c[0] for c in calls] == list(range(1, res.nit + 1))
+    _, cost, violation, step = calls[-1]
+    assert cost == pytest.approx(res.cost, rel=1e-6) and violation <= 1e-6 and step >= 0.0
+
+
+def test_time_limit_stops_cleanly_with_a_feasible_point(ur5_problem):
+    res = solve(ur5_problem, time_limit=0.05)
+    assert res.status == Status.TIME_LIMIT and not res.success
+    # The cubic guess meets every row, so the best point meeting them all is at least as good;
+    # certification had no time to finish: between samples it may still be off, by little.
+    assert res.cost <= res.initial_cost
+    assert res.margins["velocity_limits"] >= -0.05 and res.margins["torque_limits"] >= -1.0
+
+
+def test_warm_start_from_a_result(ur5_problem, ur5_result):
+    again = solve(ur5_problem, x0=ur5_result)
+    assert again.success
+    # Its certification points come along, so no refinement round is needed; the secant
+    # model does not (it starts from Gauss-Newton), hence a few tail iterations.
+    assert again.nit < ur5_result.nit
+    assert again.extra["constraint_points_added"] == ur5_result.extra["constraint_points_added"]
+    assert again.cost == pytest.approx(ur5_result.cost, rel=1e-6)
+
+
+def test_warm_start_from_another_robots_result_is_refused(ur5_result):
+    with pytest.raises(InvalidInputError, match="plan for ur5"):
+        solve(example1("unconstrained"), x0=ur5_result)
+
+
+def test_bad_time_limit_and_callback_are_refused():
+    with pytest.raises(InvalidInputError, match="time_limit"):
+        solve(example1("unconstrained"), time_limit=-1.0)
+    with pytest.raises(InvalidInputError, match="callback"):
+        solve(example1("unconstrained"), callback=3)
+
+
+@pytest.mark.parametrize(("name", "delta"), [("ur5", 0.4), ("panda", 0.3), ("kinova", 0.3), ("z1", 0.3)])
+def test_real_arms_need_no_accel_weight(name, delta):
+    robot = robots.load(name)
+    lo = np.where(np.isfinite(robot.lower), robot.lower, -np.pi)
+    hi = np.where(np.isfinite(robot.upper), robot.upper, np.pi)
+    q0 = 0.5 * (lo + hi) + 0.1 * (hi - lo) * np.sin(np.arange(robot.n))
+    qf = np.clip(q0 + delta * np.cos(np.arange(robot.n)), lo, hi)
+    res = solve(Problem(robot, q0, qf, tf=2.0))
+    assert res.success, res.message
+    assert res.cost < res.initial_cost
+
+
+@pytest.mark.parametrize("n", [8, 16])
+def test_planar_chains_converge_to_a_stationary_point(n):
+    from planner.nlp.assembly import problem_costs
+    from planner.nlp.program import NLP
+
+    chain = robots.load(f"chain-{n}")
+    problem = Problem(chain, np.zeros(n), np.full(n, 0.4), tf=2.0, terms=2)
+    res = solve(problem)
+    assert res.success, res.message
+    # Stationary for the sqp objective (effort + its regulariser): the Newton decrement
+    # grad^T H^-1 grad (H the Gauss-Newton matrix) is a negligible share of the cost.
+    from planner.solvers.sqp import regulariser
+
+    nlp, costs = NLP(problem), problem_costs(problem)
+    guess = nlp.evaluate(nlp.initial_guess())
+    costs.append(regulariser(nlp, guess, sum(c.value(nlp, guess) for c in costs)))
+    smp = nlp.evaluate(res.x)
+    grad = sum(c.gradient(nlp, smp) for c in costs)
+    hess = sum(c.gauss_newton(nlp, smp) for c in costs)
+    assert float(grad @ np.linalg.solve(hess, grad)) <= 1e-6 * res.cost
