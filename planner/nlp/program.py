@@ -111,13 +111,11 @@ class NLP:
         self.event_s = event_instants(p)
         if self.event_s.size:
             self._grids["events"] = self.event_s
-        inherited = {} if _parent is None else _parent._bases  # same problem: same fixed grids
-        self._bases = {
-            name: inherited[name]
-            if name != "constraints" and name in inherited
-            else [basis_matrices(g, p.terms, m) for m in range(MAX_ORDER + 1)]
-            for name, g in self._grids.items()
-        }
+        # Basis matrices per grid, built on first use (the dense grid's only for the check);
+        # an NLP with more points shares its parent's fixed grids.
+        self._bases: dict[str, list[np.ndarray]] = {}
+        if _parent is not None:
+            self._bases.update({k: v for k, v in _parent._bases.items() if k != "constraints"})
         # Where the samples sit in the "constraints" grid (see on_samples).
         self._sample_rows = np.searchsorted(self._grids.get("constraints", self.grid), self.grid)
         # Rows of the coefficient vector y that the free variables of one joint fill.
@@ -241,7 +239,10 @@ class NLP:
 
     def _evaluate(self, x: np.ndarray, derivatives: bool, grid: str, dynamics: bool) -> Samples:
         p, robot = self.problem, self.problem.robot
-        bases = self._bases[grid]
+        bases = self._bases.get(grid)
+        if bases is None:
+            g = self._grids[grid]
+            bases = self._bases[grid] = [basis_matrices(g, p.terms, m) for m in range(MAX_ORDER + 1)]
         s = self._grids[grid]
         traj = self.trajectory(x)
         T = traj.duration

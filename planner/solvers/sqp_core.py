@@ -8,36 +8,32 @@ with few variables (tens to a couple of hundred), possibly thousands of rows, an
 a positive semi-definite model Hessian H supplied by the caller (for a sum of
 squares, the Gauss-Newton matrix 2 J^T J). Nothing here knows about robots.
 
-Each iteration solves one elastic (S-l-infinity) QP subproblem::
-
-    minimise   1/2 d^T (H + mu D) d + grad^T d + rho v
-    subject to g_k + J_k d + v >= 0   (rows k of the working set)
-               |h + Jh d| <= v,   lower - x <= d <= upper - x,   0 <= v <= theta(x)
-
-where theta is the worst violation, D = diag(H) (Levenberg damping, mu adapted by
-the line search) and rho is the penalty of the exact merit function
-phi = f + rho theta. One elastic variable keeps every subproblem feasible (an
-incompatible linearisation, an infeasible start) at the price of one column. rho
-is raised ("steering") only when a larger value lets the linearised violation
-drop further; a QP that cannot reduce it at rho_max flags a stationary point of
-the violation: status "infeasible".
-
-Working set: the QP sees only a working set of rows (rows active or almost so at
-the previous subproblem, plus the most violated now); its solution is checked
-against every row's linearisation, violated rows are added and the QP is solved
-again, warm-started. The last QP is therefore the QP over all rows, exactly, at
-the cost of a few tens of rows. Measured on the README ur5 problem (36 variables,
-3,588 rows at the cubic guess): the full QP takes proxsuite (dense) 1.2 s cold,
-piqp (dense) 72-95 ms, clarabel 343 ms, osqp 23 s; the working-set QP takes
-1.9 ms with piqp, 4.4 ms with proxsuite (cold), less warm-started.
+Each iteration solves one elastic (S-l-infinity) QP subproblem
+(:mod:`planner.solvers.qp_subproblem`: whitened, over a working set of rows, daqp
+with a piqp fallback) with the model Hessian B + mu diag(H): B = H + S, S a
+structured secant estimate of what H misses (Dennis-Gay-Welsch update of the
+Lagrangian's curvature, sized as in NL2SOL, used when it predicted the last step
+better than H alone, eigenvalues clipped to keep B positive definite), mu a
+Levenberg damping adapted to how well the model predicted. Merit: the exact penalty
+phi = f + rho theta (theta the worst violation). rho is raised ("steering") until
+the step gets most of the least linearised violation; when no step can reduce the
+violation twice in a row, the status is "infeasible" (a local minimum of it).
 
 Globalisation: backtracking line search on phi (Armijo on the model's predicted
-reduction), Levenberg damping raised when the full step is rejected and lowered
-when it is taken; a failed line search, subproblem or time limit returns the best
-feasible point found (never a worse one).
+reduction), with one second-order correction of the full step (the Maratos effect
+of curved rows); a failed line search, subproblem, iteration or time limit returns
+the best feasible point found, never a worse one. At convergence (feasible, model
+decrease below ``tol`` relative to 1 + |f|) the last, tiny step is taken if it does
+no harm.
+
+Why not the alternatives (README ur5 problem, 36 variables, 3,588 rows): SLSQP
+spends 14 of 15 s in its Fortran QP over every row; handing the full QP to a QP
+solver costs 72 ms (piqp) to 23 s (osqp) per iteration; the working set brings it
+to 0.36 ms (daqp). Pure Gauss-Newton converges linearly (26 iterations on Example
+1, 9 with the secant part).
 
 Deterministic: no randomness, stable sorts only, single-threaded QP solvers; the
-caller keeps BLAS on one thread (see planner.solve).
+caller keeps BLAS on one thread (planner.solvers.dispatch).
 """
 
 from __future__ import annotations
@@ -52,7 +48,7 @@ from planner.solvers.qp_subproblem import Point, Step, Subproblem, violation
 
 RHO0 = 10.0  # initial penalty (cost scaled to about 1, rows scaled to their bound's size)
 RHO_MAX = 1e6  # beyond it the QP solvers lose accuracy (v against |u|^2 / 2)
-MU0, MU_MIN, MU_MAX = 1e-8, 1e-12, 1e8  # Levenberg damping, relative to diag(H)
+MU0, MU_MIN, MU_MAX = 1e-3, 1e-12, 1e8  # Levenberg damping, relative to diag(H)
 ARMIJO = 1e-4
 ALPHA_MIN = 1e-4
 Rows = Callable[[np.ndarray, bool], tuple[np.ndarray, np.ndarray | None]]
