@@ -104,11 +104,12 @@ def test_time_limit_stops_cleanly_with_a_feasible_point(ur5_problem):
 def test_warm_start_from_a_result(ur5_problem, ur5_result):
     again = solve(ur5_problem, x0=ur5_result)
     assert again.success
-    # Its certification points come along, so no refinement round is needed; the secant
+    # Its certification points come along (the first round starts with them); the secant
     # model does not (it starts from Gauss-Newton), hence a few tail iterations.
     assert again.nit < ur5_result.nit
-    assert again.extra["constraint_points_added"] == ur5_result.extra["constraint_points_added"]
-    assert again.cost == pytest.approx(ur5_result.cost, rel=1e-6)
+    assert set(ur5_result.extra["constraint_points"]) <= set(again.extra["constraint_points"])
+    assert again.cost <= ur5_result.cost * (1 + 1e-9)  # no worse (here it even finds SLSQP's 857.638)
+    assert again.cost >= UR5_SLSQP_COST * 0.999
 
 
 def test_warm_start_from_another_robots_result_is_refused(ur5_result):
