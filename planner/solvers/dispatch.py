@@ -125,7 +125,7 @@ def _solve(problem: Problem, options: Options, x0, start: float) -> Result:
     initial_cost = sum(c.value(nlp, initial) for c in costs)
     scale = 1.0 / initial_cost if initial_cost > 1e-12 else 1.0
     deadline = None if options.time_limit is None else start + options.time_limit
-    reg = sqp.regulariser(nlp, initial, initial_cost) if options.method == "sqp" else None
+    reg = sqp.regulariser(nlp, initial, costs) if options.method == "sqp" else None
     ctx = SolveContext(costs, constraints, equalities, options, scale, guess, deadline, reg)
     unmet = None
     if nlp.free_final and not nlp.final_configuration_guess().converged:

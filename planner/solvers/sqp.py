@@ -8,9 +8,9 @@ working set screens rows exactly, so ``refined`` hands it all of them); the
 equalities likewise. Few variables (12-200), thousands of cheap rows: each QP
 subproblem is small and dense.
 
-The objective includes a tiny regulariser (:func:`regulariser`): REGULARISER times
-the scaled cost of the initial guess, in the form of the integral of the squared
-accelerations. It keeps the Gauss-Newton matrix positive definite on joints with
+The objective includes a tiny regulariser (:func:`regulariser`): the integral of
+the squared accelerations, weighted to REGULARISER of the cost's mean curvature at
+the initial guess. It keeps the Gauss-Newton matrix positive definite on joints with
 almost no inertia (wrists), whose motion effort alone leaves undetermined, so no
 ``accel_weight`` is needed; it changes a plan's cost by about that share, and is
 never part of the reported cost.
@@ -42,10 +42,20 @@ def status_of(code: str) -> Status:
     return STATUS.get(code, Status.FAILED)
 
 
-def regulariser(nlp: NLP, smp: Samples, cost: float) -> Acceleration:
-    """w int sum_i qdd_i^2 dt, w making it REGULARISER x ``cost`` at the initial guess ``smp``."""
-    accel = nlp.integrate((smp.qdd**2).sum(axis=1), smp.duration)
-    return Acceleration(REGULARISER * (cost if cost > 1e-12 else 1.0) / max(accel, 1e-12), name="regulariser")
+def regulariser(nlp: NLP, smp: Samples, costs: list) -> Acceleration:
+    """w int sum_i qdd_i^2 dt, w making its curvature REGULARISER x the cost's at the guess ``smp``.
+
+    The weight matches the traces of the two Gauss-Newton matrices (the cost's and the
+    unweighted acceleration integral's) at the initial guess: the regulariser adds about
+    REGULARISER of the cost's mean curvature in every direction, so it changes a plan's
+    cost by about that share, while directions the cost leaves flat (wrists) become
+    well posed. (Scaling by the guess's cost instead over-weights it wherever the
+    optimum accelerates far more than the cubic guess does, e.g. long chains.)
+    """
+    effort = float(np.trace(sum(c.gauss_newton(nlp, smp) for c in costs)))
+    accel = float(np.trace(Acceleration(1.0).gauss_newton(nlp, smp)))
+    weight = REGULARISER * effort / accel if accel > 0 and effort > 0 else REGULARISER
+    return Acceleration(weight, name="regulariser")
 
 
 def _scaled_rows(rnd: Round):

@@ -151,7 +151,7 @@ def test_planar_chains_converge_to_a_stationary_point(n):
 
     nlp, costs = NLP(problem), problem_costs(problem)
     guess = nlp.evaluate(nlp.initial_guess())
-    costs.append(regulariser(nlp, guess, sum(c.value(nlp, guess) for c in costs)))
+    costs.append(regulariser(nlp, guess, costs))
     smp = nlp.evaluate(res.x)
     grad = sum(c.gradient(nlp, smp) for c in costs)
     hess = sum(c.gauss_newton(nlp, smp) for c in costs)
