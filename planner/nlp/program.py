@@ -14,11 +14,16 @@ finite differences are used.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 
-from planner.dynamics.inverse import inverse_dynamics, inverse_dynamics_derivatives, simpson_weights
+from planner.dynamics.inverse import (
+    inverse_dynamics,
+    inverse_dynamics_derivatives,
+    model_pool,
+    simpson_weights,
+)
 from planner.dynamics.kinematics import IKResult, inverse_kinematics
 from planner.model.basis import MAX_ORDER, Trajectory, basis_matrices
 from planner.model.problem import Problem
@@ -82,7 +87,7 @@ class NLP:
     ``"events"`` (the instants of the goal and via points, if any).
     """
 
-    def __init__(self, problem: Problem, extra_s: np.ndarray = ()) -> None:
+    def __init__(self, problem: Problem, extra_s: np.ndarray = (), _parent: NLP | None = None) -> None:
         self.problem = problem
         p = problem
         self.n = p.n
@@ -94,6 +99,7 @@ class NLP:
         self.nz = int(self.free_qdd0) + int(self.free_qddf) + int(self.free_final) + 2 * p.terms
         self.nx = self.n * self.nz + int(self.free_time)
         self.data = p.robot.model.createData()
+        self._pool = model_pool(p.robot)
         self.weights = simpson_weights(p.samples)
         self.grid = np.linspace(0.0, 1.0, p.samples)
         self.dense_grid = np.linspace(0.0, 1.0, (p.samples - 1) * p.check_factor + 1)
@@ -105,21 +111,35 @@ class NLP:
         self.event_s = event_instants(p)
         if self.event_s.size:
             self._grids["events"] = self.event_s
-        self._bases = {
-            name: [basis_matrices(g, p.terms, m) for m in range(MAX_ORDER + 1)]
-            for name, g in self._grids.items()
-        }
+        # Basis matrices per grid, built on first use (the dense grid's only for the check);
+        # an NLP with more points shares its parent's fixed grids.
+        self._bases: dict[str, list[np.ndarray]] = {}
+        if _parent is not None:
+            self._bases.update({k: v for k, v in _parent._bases.items() if k != "constraints"})
+        # Where the samples sit in the "constraints" grid (see on_samples).
+        self._sample_rows = np.searchsorted(self._grids.get("constraints", self.grid), self.grid)
         # Rows of the coefficient vector y that the free variables of one joint fill.
         rows = ([2] if self.free_qdd0 else []) + ([5] if self.free_qddf else [])
         self._accel_rows = rows
         rows = rows + ([3] if self.free_final else [])
         self._z_rows = np.array(rows + list(range(6, 6 + 2 * p.terms)), dtype=int)
         self._cache: dict[str, tuple[bytes, Samples]] = {}
-        self._ik: IKResult | None = None
+        self._ik: IKResult | None = None if _parent is None else _parent._ik
 
     def with_extra_points(self, s: np.ndarray) -> NLP:
         """The same NLP with constraints also enforced at normalised times ``s``."""
-        return NLP(self.problem, np.concatenate([self.extra_s, np.asarray(s, dtype=float)]))
+        return NLP(self.problem, np.concatenate([self.extra_s, np.asarray(s, dtype=float)]), _parent=self)
+
+    def on_samples(self, smp: Samples) -> Samples:
+        """The sample-grid rows of ``smp``, evaluated on the "constraints" grid (which holds them).
+
+        One evaluation on the constraints grid then serves the cost and the rows alike.
+        """
+        if len(smp.s) == len(self.grid):
+            return smp
+        rows = self._sample_rows
+        return Samples(*(v[rows] if isinstance(v, np.ndarray) else v for v in
+                         (getattr(smp, f.name) for f in fields(Samples))))  # fmt: skip
 
     # -- decision vector -------------------------------------------------------
     def bounds(self) -> list[tuple[float | None, float | None]]:
@@ -219,7 +239,10 @@ class NLP:
 
     def _evaluate(self, x: np.ndarray, derivatives: bool, grid: str, dynamics: bool) -> Samples:
         p, robot = self.problem, self.problem.robot
-        bases = self._bases[grid]
+        bases = self._bases.get(grid)
+        if bases is None:
+            g = self._grids[grid]
+            bases = self._bases[grid] = [basis_matrices(g, p.terms, m) for m in range(MAX_ORDER + 1)]
         s = self._grids[grid]
         traj = self.trajectory(x)
         T = traj.duration
@@ -227,7 +250,7 @@ class NLP:
         values = [bases[m] @ Y / T**m for m in range(MAX_ORDER + 1)]
         t = p.t0 + T * s
         if not derivatives:
-            tau = inverse_dynamics(robot, self.data, *values[:3]) if dynamics else None
+            tau = inverse_dynamics(robot, self.data, *values[:3], pool=self._pool) if dynamics else None
             return Samples(s, t, T, *values, tau)
         # E maps one joint's free variables z_i to its coefficient column y_i.
         E = np.zeros((6 + 2 * self.fourier_terms, self.nz))
