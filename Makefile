@@ -6,7 +6,7 @@ STAMP := $(VENV)/.installed
 # The NLPs are small and dense: BLAS threads only add contention (up to 8x slower SLSQP on 2 cores).
 export OPENBLAS_NUM_THREADS ?= 1
 
-.PHONY: install demo test lint format bench clean
+.PHONY: install demo test lint format bench clean browser
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -21,11 +21,18 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/python examples/paper_example1.py
 
+# The suite runs once with one BLAS thread, then the solver and geometry tests again with two:
+# a plan must not depend on the thread count. NO_BROWSER=1 skips the browser tests on purpose.
 test: $(STAMP)
+	@bash .ci/ensure-browser
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/lint-imports
-	$(BIN)/python -m pytest -q
+	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q
+	OPENBLAS_NUM_THREADS=2 $(BIN)/python -m pytest -q tests/solvers tests/geometry tests/nlp
+
+browser:
+	@bash .ci/ensure-browser
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -20,7 +20,8 @@ from functools import lru_cache
 
 import numpy as np
 
-MAX_ORDER = 3  # position, velocity, acceleration, jerk
+MAX_ORDER = 3  # position, velocity, acceleration, jerk: what the NLP samples
+CHECK_ORDER = MAX_ORDER + 2  # the jerk's extrema are roots of its derivative, whose slope is one more
 
 
 @lru_cache(maxsize=1)
@@ -55,26 +56,30 @@ def fourier_derivatives(s: np.ndarray, fourier_terms: int, order: int) -> np.nda
     return np.hstack([np.cos(phase) * scale, np.sin(phase) * scale])
 
 
+@lru_cache(maxsize=64)
+def _boundary_values(fourier_terms: int) -> np.ndarray:
+    """Fourier values (6, 2K) at the boundaries, ordered like the boundary conditions."""
+    ends = np.array([0.0, 1.0])
+    out = np.vstack([fourier_derivatives(ends, fourier_terms, m)[e] for e in (0, 1) for m in (0, 1, 2)])
+    out.setflags(write=False)
+    return out
+
+
 def basis_matrices(s: np.ndarray, fourier_terms: int, order: int) -> np.ndarray:
     """Matrix B (N, 6 + 2K) with d^order theta/ds^order (s) = B @ y.
 
     Args:
         s: normalised times in [0, 1], shape (N,).
         fourier_terms: number K of Fourier terms (K >= 0).
-        order: derivative order 0..3 with respect to s.
+        order: derivative order 0..5 with respect to s (4 and 5 serve the exact extrema of the jerk).
     """
-    if not 0 <= order <= MAX_ORDER:
-        raise ValueError(f"order must be 0..{MAX_ORDER}, got {order}")
+    if not 0 <= order <= CHECK_ORDER:
+        raise ValueError(f"order must be 0..{CHECK_ORDER}, got {order}")
     s = np.atleast_1d(np.asarray(s, dtype=float))
     hermite = _monomial_derivatives(s, order) @ hermite_monomials()  # (N, 6)
     if fourier_terms == 0:
         return hermite
-    ends = np.array([0.0, 1.0])
-    # Fourier values at the boundaries, ordered like the boundary conditions.
-    at_ends = np.vstack(
-        [fourier_derivatives(ends, fourier_terms, m)[e] for e in (0, 1) for m in (0, 1, 2)]
-    )  # (6, 2K)
-    fourier = fourier_derivatives(s, fourier_terms, order) - hermite @ at_ends
+    fourier = fourier_derivatives(s, fourier_terms, order) - hermite @ _boundary_values(fourier_terms)
     return np.hstack([hermite, fourier])
 
 

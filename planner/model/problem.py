@@ -27,11 +27,34 @@ if TYPE_CHECKING:
     from robots import Robot
 
 DEFAULT_SAMPLES = 101
+SAMPLES_PER_TERM = 4  # samples - 1 >= 4 K: 8 samples per period of the highest harmonic cos(K pi s)
 DEFAULT_TF_MIN_S = 0.01
 DEFAULT_CLEARANCE_M = 0.02
 PROBLEM_FORMAT = "fourier-planner problem"
 VERSION = 1
 LIMIT_FIELDS = ("torque_limits", "velocity_limits", "accel_limits", "jerk_limits")
+
+
+def min_samples(terms: int) -> int:
+    """Fewest samples (odd, >= 3) whose Simpson grid resolves K Fourier terms: 4 K + 1.
+
+    The highest harmonic cos(K pi s) has period 2 / K in normalised time; with fewer
+    than 8 samples per period the optimiser can shape the motion between samples (with
+    K = 60 on 101 samples it drives the torques to zero AT them while the true effort
+    integral is thousands of times larger), so such a K is refused, not solved.
+    """
+    return max(3, SAMPLES_PER_TERM * int(terms) + 1)
+
+
+def check_resolution(terms: int, samples: int) -> None:
+    """InvalidInputError unless ``samples`` resolves ``terms`` (see :func:`min_samples`)."""
+    need = min_samples(terms)
+    if samples < need:
+        raise InvalidInputError(
+            f"terms K = {terms} needs samples >= {need} (4 K + 1: 8 samples per period of the highest "
+            f"Fourier harmonic, or the cost integral aliases), got samples = {samples}; "
+            "raise samples or lower terms"
+        )
 
 
 @dataclass
@@ -226,6 +249,7 @@ class Problem:
                 f"samples must be an odd whole number >= 3 (Simpson's rule), got {self.samples!r}"
             )
         self.samples = int(self.samples)
+        check_resolution(self.terms, self.samples)
         self.check_factor = whole(self.check_factor, "check_factor", 1)
         self.t0 = real(self.t0, "t0", noun="number of seconds")
         if self.tf_range is not None:

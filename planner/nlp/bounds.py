@@ -10,6 +10,7 @@ from planner.nlp.path import UNITS, PathConstraint
 from planner.nlp.program import Samples
 
 SCREEN_FRACTION = 0.1  # a row joins the NLP once its margin is below this share of the span
+ORDERS = {"q": 0, "qd": 1, "qdd": 2, "qddd": 3}  # time-derivative order of each kinematic quantity
 
 
 @dataclass(frozen=True)
@@ -36,6 +37,15 @@ class SampleBounds(PathConstraint):
     def needs_dynamics(self) -> bool:
         """True when the constraint reads torques (RNEA) rather than kinematics only."""
         return self.quantity == "tau"
+
+    @property
+    def kinematic_order(self) -> int | None:
+        """0..3 for q, qd, qdd, qddd; None for torques (they need RNEA, not a root of the basis)."""
+        return ORDERS.get(self.quantity)
+
+    def bounded_joints(self) -> np.ndarray:
+        """Joints with a finite lower or upper bound."""
+        return np.flatnonzero(np.isfinite(self.lower) | np.isfinite(self.upper))
 
     @property
     def screened(self) -> bool:

@@ -42,6 +42,19 @@ class PathConstraint:
         return False
 
     @property
+    def kinematic_order(self) -> int | None:
+        """Time-derivative order (0..3) of the bounded joint quantity, or None for any other kind.
+
+        A kinematic bound's worst values lie at the roots of the next derivative of the
+        closed form, which the certification finds exactly; other kinds are searched.
+        """
+        return None
+
+    def bounded_joints(self) -> np.ndarray:
+        """Joints (indices) a kinematic bound limits; empty for any other kind."""
+        return np.empty(0, dtype=int)
+
+    @property
     def screened(self) -> bool:
         """True when the solver gets only the rows :meth:`screen` keeps; False: every row."""
         return True

@@ -116,6 +116,9 @@ class NLP:
         self._z_rows = np.array(rows + list(range(6, 6 + 2 * p.terms)), dtype=int)
         self._cache: dict[str, tuple[bytes, Samples]] = {}
         self._ik: IKResult | None = None
+        self._dense_weights: np.ndarray | None = None
+        # The last check grid's samples, keyed by (x, dynamics, constraints): see solvers.certify.
+        self.check_memo: tuple[tuple, Samples] | None = None
 
     def with_extra_points(self, s: np.ndarray) -> NLP:
         """The same NLP with constraints also enforced at normalised times ``s``."""
@@ -253,6 +256,41 @@ class NLP:
         dtau = a_q @ jacs[0] + a_v @ jacs[1] + mass @ jacs[2]
         return Samples(s, t, T, *values, tau, *jacs, dtau)
 
+    def evaluate_at(
+        self, x: np.ndarray, s: np.ndarray, dynamics: bool = True, orders: int = MAX_ORDER + 1
+    ) -> Samples:
+        """Samples (no Jacobians, not cached) at arbitrary normalised times ``s`` in [0, 1].
+
+        ``orders`` derivatives are evaluated (4: q, qd, qdd, qddd; fewer leave the
+        others None, at least q, qd, qdd when ``dynamics`` asks for torques).
+
+        Serves the certification's search for each constraint's worst value between
+        dense-grid points, where the instants differ from one call to the next.
+        """
+        p = self.problem
+        s = np.asarray(s, dtype=float).ravel()
+        traj = self.trajectory(np.asarray(x, dtype=float))
+        T, Y = traj.duration, traj.coefficients()
+        orders = max(orders, 3) if dynamics else max(orders, 1)
+        values = [basis_matrices(s, self.fourier_terms, m) @ Y / T**m for m in range(orders)]
+        values += [None] * (MAX_ORDER + 1 - orders)
+        tau = inverse_dynamics(p.robot, self.data, *values[:3]) if dynamics else None
+        return Samples(s, p.t0 + T * s, T, *values, tau)
+
     def integrate(self, integrand: np.ndarray, duration: float) -> float:
-        """Composite Simpson integral over [t0, tf] of samples (N,) on the sample grid."""
-        return float(duration * self.weights @ integrand)
+        """Composite Simpson integral over [t0, tf] of samples (N,) on the sample or dense grid.
+
+        The grid is told by the number of values: the sample grid's weights for
+        ``samples`` values, the dense grid's for as many as it has points.
+        """
+        integrand = np.asarray(integrand, dtype=float)
+        if integrand.shape[0] == self.weights.size:
+            return float(duration * self.weights @ integrand)
+        if integrand.shape[0] == self.dense_grid.size:
+            if self._dense_weights is None:
+                self._dense_weights = simpson_weights(self.dense_grid.size)
+            return float(duration * self._dense_weights @ integrand)
+        raise ValueError(
+            f"cannot integrate {integrand.shape[0]} values: the sample grid has {self.weights.size} "
+            f"points, the dense grid {self.dense_grid.size}"
+        )

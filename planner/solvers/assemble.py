@@ -41,21 +41,43 @@ def final_status(outcome: Outcome, violated: list) -> tuple[Status, str]:
     return status, message
 
 
+COST_GAP = 0.01  # relative difference of the sample-grid and dense-grid costs that is flagged
+
+
+def dense_costs(nlp: NLP, costs: list, x: np.ndarray) -> dict[str, float]:
+    """Each cost term at x integrated on the dense check grid (Simpson, ``check_factor`` x finer).
+
+    The reported cost is this one, the integral the user asked for to the accuracy of
+    the check grid, not the solver's quadrature on the samples.
+    """
+    dense = nlp.evaluate(np.asarray(x, dtype=float), derivatives=False, grid="dense", dynamics=True)
+    return {c.name: float(c.value(nlp, dense)) for c in costs}
+
+
 def result(problem: Problem, nlp: NLP, ctx: SolveContext, outcome: Outcome, timing: Timing) -> Result:
     """The Result of ``outcome`` (x on ``nlp``, the program with any refinement points)."""
     x = np.asarray(outcome.x, dtype=float)
     smp = nlp.evaluate(x, derivatives=False)
-    cost_terms = {c.name: c.value(nlp, smp) for c in ctx.costs}
+    cost_terms, on_samples = dense_costs(nlp, ctx.costs, x), sum(c.value(nlp, smp) for c in ctx.costs)
+    cost = float(sum(cost_terms.values()))
     worst = margins(nlp, x, ctx.constraints, ctx.equalities)
     status, message = final_status(outcome, ranked(nlp, x, ctx.constraints, ctx.equalities))
-    extra: dict = {"constraint_points_added": int(nlp.extra_s.size)}
+    extra: dict = {"constraint_points_added": int(nlp.extra_s.size), "cost_on_samples": float(on_samples)}
+    gap = abs(on_samples - cost) / max(abs(cost), 1e-12)
+    if gap > COST_GAP:
+        extra["cost_warning"] = (
+            f"the cost on the {nlp.problem.samples} samples ({on_samples:.6g}) differs from the cost on "
+            f"the dense grid ({cost:.6g}) by {100 * gap:.3g} %: raise samples (or lower terms)"
+        )
+        message = f"{message}; warning: {extra['cost_warning']}"
+    initial_cost = float(sum(dense_costs(nlp, ctx.costs, ctx.guess).values()))
     extra.update(_extra(problem, nlp, ctx.constraints))
     return Result(
         robot=problem.robot.source or problem.robot.name,
         joints=problem.robot.joints,
         trajectory=nlp.trajectory(x),
-        cost=float(sum(cost_terms.values())),
-        initial_cost=float(timing.initial_cost),
+        cost=cost,
+        initial_cost=initial_cost,
         success=status == Status.SUCCESS,
         status=status,
         message=message,

@@ -1,9 +1,11 @@
-"""Certification on the dense grid (the one dense check, shared with mismatch) and refinement.
+"""Certification on the check grid (the one dense check, shared with mismatch) and refinement.
 
 Inequality constraints are enforced at the samples, then checked on a grid
-``check_factor`` x denser, evaluated from the closed form. Where the check finds a
-violation between samples, those instants join the constraint points and the solve
-resumes (:func:`refined`, ``refine`` rounds at most).
+``check_factor`` x denser completed by every constraint's local worst instants between
+its points (:mod:`planner.nlp.extrema`), all evaluated from the closed form: a margin
+reported here is the worst value of the continuous trajectory, not of a grid. Where
+the check finds a violation between samples, those instants join the constraint
+points and the solve resumes (:func:`refined`, ``refine`` rounds at most).
 """
 
 from __future__ import annotations
@@ -14,7 +16,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from planner.model.result import Status
-from planner.nlp.program import NLP
+from planner.nlp.extrema import check_points
+from planner.nlp.program import NLP, Samples
 from planner.solvers.common import Objective, needs_dynamics
 from planner.solvers.outcome import Options, Outcome, Round, SolveContext
 
@@ -35,12 +38,30 @@ class Violation:
     text: str
 
 
+def check_samples(nlp: NLP, x: np.ndarray, constraints: list) -> Samples:
+    """Samples at x on the dense grid plus every constraint's local worst instants between its points.
+
+    Remembered per x on the NLP (the assembly asks for violations and margins at one x).
+    """
+    dynamics = needs_dynamics(constraints)
+    x = np.asarray(x, dtype=float)
+    key = (x.tobytes(), dynamics, tuple(id(c) for c in constraints))
+    if nlp.check_memo is not None and nlp.check_memo[0] == key:
+        return nlp.check_memo[1]
+    dense = nlp.evaluate(x, derivatives=False, grid="dense", dynamics=dynamics)
+    extra = check_points(nlp, x, constraints, dense)
+    out = dense if extra.size == 0 else nlp.evaluate_at(x, np.union1d(dense.s, extra), dynamics)
+    nlp.check_memo = (key, out)
+    return out
+
+
 def violations(nlp: NLP, x: np.ndarray, constraints: list, equalities: list = ()) -> list[Violation]:
     """Every constraint violated beyond tolerance at x, in constraint order, then the equalities.
 
-    The dense check: inequality constraints on the dense grid, equalities at their instants.
+    The dense check: inequality constraints on the check grid (:func:`check_samples`),
+    equalities at their instants.
     """
-    dense = nlp.evaluate(x, derivatives=False, grid="dense", dynamics=needs_dynamics(constraints))
+    dense = check_samples(nlp, x, constraints)
     out = []
     for c in constraints:
         worst = c.worst(dense)
@@ -61,8 +82,8 @@ def ranked(nlp: NLP, x: np.ndarray, constraints: list, equalities: list = ()) ->
 
 
 def margins(nlp: NLP, x: np.ndarray, constraints: list, equalities: list = ()) -> dict[str, float]:
-    """Worst margin of every constraint on the dense grid; an equality's is minus its largest error."""
-    dense = nlp.evaluate(x, derivatives=False, grid="dense", dynamics=needs_dynamics(constraints))
+    """Worst margin of every constraint on the check grid; an equality's is minus its largest error."""
+    dense = check_samples(nlp, x, constraints)
     out = {c.name: c.worst(dense) for c in constraints}
     if equalities:
         events = nlp.evaluate(x, derivatives=False, grid="events", dynamics=False)
@@ -101,7 +122,7 @@ def refined(nlp: NLP, ctx: SolveContext, x: np.ndarray, backend: Backend) -> tup
         x = np.asarray(res.x, dtype=float)
         if res.status != Status.SUCCESS:
             break
-        dense = nlp.evaluate(x, derivatives=False, grid="dense", dynamics=dynamics)
+        dense = check_samples(nlp, x, constraints)
         if round_ == ctx.options.refine or all(c.worst(dense) >= -c.tolerance for c in constraints):
             break  # certified, or no round left to use new points in
         # A column violated once keeps all its rows from now on: a degenerate cost (wrists

@@ -14,7 +14,7 @@ from scipy.optimize import least_squares, minimize
 
 from planner.model.result import Status
 from planner.nlp.program import NLP
-from planner.solvers.certify import ranked, violations
+from planner.solvers.certify import check_samples, ranked, violations
 from planner.solvers.common import needs_dynamics, preconditioner, shifted_bounds, stacked_equalities
 from planner.solvers.outcome import Outcome, SolveContext
 
@@ -109,7 +109,7 @@ def diagnose(nlp: NLP, ctx: SolveContext, x: np.ndarray) -> tuple[str, int, int]
     quoted are those of ``x``, the trajectory the result reports.
     """
     nit = nfev = 0
-    dense = nlp.evaluate(x, derivatives=False, grid="dense", dynamics=needs_dynamics(ctx.constraints))
+    dense = check_samples(nlp, x, ctx.constraints)
     violated = [c for c in ctx.constraints if c.worst(dense) < -c.tolerance]
     culprits = []
     for c in violated:

@@ -133,17 +133,17 @@ def test_infeasible_torque_limit_is_named_with_its_excess():
 
 
 def test_dense_check_failure_is_never_success_and_refinement_certifies():
-    # 7 samples cannot resolve an active velocity limit: without refinement rounds the dense
+    # 9 samples (the fewest that resolve K = 2) cannot resolve an active velocity limit: without refinement rounds the dense
     # check must fail the plan (never "success"); doubling the samples shrinks the violation
     # (O(h^2)) but only the exchange rounds certify it.
     name, q0, qf, kwargs = LIMIT_CASES["velocity_limits"]
     robot = robots.load(name)
-    p = Problem(robot, q0, qf, terms=TERMS, samples=7, **kwargs)
+    p = Problem(robot, q0, qf, terms=TERMS, samples=9, **kwargs)
     coarse = solve(p, refine=0)
     assert coarse.status == "constraint_violated" and not coarse.success
     assert coarse.message.startswith("velocity_limits: |qd| exceeds the limit by up to")
     finer = solve(p, refine=0, resample=3)
-    assert finer.status == "constraint_violated" and finer.extra["samples"] == 49
+    assert finer.status == "constraint_violated" and finer.extra["samples"] == 8 * 2**3 + 1
     assert -finer.margins["velocity_limits"] < 0.01 * -coarse.margins["velocity_limits"]
     certified = solve(p, refine=1)
     assert certified.success, certified.message

@@ -1,8 +1,10 @@
 """Replay: the self-contained HTML animation and the live meshcat server, in a real browser.
 
-The browser is Debian's /usr/bin/chromium driven by playwright (never a downloaded
-one); WebGL comes from SwiftShader, so no GPU or display is needed. A machine without
-that browser fails these tests: .ci/run installs it.
+The browser is a system Chromium ($CHROMIUM, else chromium or chromium-browser on PATH,
+Debian's /usr/bin/chromium as `make test` installs it) driven by playwright (never a
+browser playwright downloads); WebGL comes from SwiftShader, so no GPU or display is
+needed. Without a browser these tests fail with one line saying how to get one, unless
+``--no-browser`` (or NO_BROWSER=1) skips them on purpose.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ import contextlib
 import io
 import os
 import re
+import shutil
 import signal
 import subprocess
 import sys
@@ -43,7 +46,19 @@ from tests.visual_fixtures import (
     with_overlays,
 )
 
-CHROMIUM = "/usr/bin/chromium"
+
+def find_chromium() -> str | None:
+    """The system Chromium the browser tests drive, or None when this machine has none."""
+    given = os.environ.get("CHROMIUM")
+    if given and os.access(given, os.X_OK):
+        return given
+    for name in ("chromium", "chromium-browser"):
+        found = shutil.which(name)
+        if found:
+            return found
+    return "/usr/bin/chromium" if os.access("/usr/bin/chromium", os.X_OK) else None
+
+
 CHROMIUM_ARGS = [
     "--headless=new",
     "--no-sandbox",
@@ -86,16 +101,25 @@ def files(shown, tmp_path_factory):
     return out
 
 
+NO_BROWSER_HINT = (
+    "no Chromium found: install one (apt-get install chromium, or `make test` as root does it; "
+    "or set CHROMIUM=/path/to/chromium), or skip the browser tests with --no-browser / NO_BROWSER=1"
+)
+
+
 @pytest.fixture(scope="module")
-def browser():
-    """Headless Debian Chromium with SwiftShader WebGL and a fresh profile."""
-    if not os.path.exists(CHROMIUM):
-        pytest.fail(f"{CHROMIUM} not found: install Debian's chromium (apt-get install chromium)")
+def browser(request):
+    """Headless system Chromium with SwiftShader WebGL and a fresh profile."""
+    chromium = find_chromium()
+    if chromium is None:
+        if request.config.getoption("--no-browser"):
+            pytest.skip(NO_BROWSER_HINT)
+        pytest.fail(NO_BROWSER_HINT, pytrace=False)
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as pw, tempfile.TemporaryDirectory() as profile:
         context = pw.chromium.launch_persistent_context(
-            profile, executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=True, viewport=VIEWPORT
+            profile, executable_path=chromium, args=CHROMIUM_ARGS, headless=True, viewport=VIEWPORT
         )
         try:
             yield context
