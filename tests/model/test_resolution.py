@@ -8,8 +8,9 @@ from scipy.integrate import simpson
 
 import robots
 from planner import InvalidInputError, Problem, solve
-from planner.model.problem import min_samples
+from planner.dynamics.inverse import inverse_dynamics
 from planner.model.paper import example1
+from planner.model.problem import min_samples
 
 
 @pytest.mark.parametrize(("terms", "samples"), [(60, 101), (5, 3), (3, 11)])
@@ -32,8 +33,6 @@ def test_reported_cost_is_the_integral_of_the_closed_form():
     res = solve(example1("unconstrained", samples=51))
     t = np.linspace(res.trajectory.t0, res.trajectory.tf, 20001)
     robot = robots.load("two-link")
-    from planner.dynamics.inverse import inverse_dynamics
-
     tau = inverse_dynamics(robot, robot.model.createData(), *(res.trajectory(t, m) for m in range(3)))
     exact = simpson((tau**2).sum(axis=1), x=t)
     # The dense grid (500 intervals) integrates a smooth K = 2 integrand to ~1e-9 relative.
