@@ -133,9 +133,9 @@ def test_infeasible_torque_limit_is_named_with_its_excess():
 
 
 def test_dense_check_failure_is_never_success_and_refinement_certifies():
-    # 9 samples (the fewest that resolve K = 2) cannot resolve an active velocity limit: without refinement rounds the dense
-    # check must fail the plan (never "success"); doubling the samples shrinks the violation
-    # (O(h^2)) but only the exchange rounds certify it.
+    # 9 samples (the fewest that resolve K = 2) cannot resolve an active velocity limit: without
+    # refinement rounds the dense check must fail the plan (never "success"); doubling the
+    # samples shrinks the violation (O(h^2)) but only the exchange rounds certify it.
     name, q0, qf, kwargs = LIMIT_CASES["velocity_limits"]
     robot = robots.load(name)
     p = Problem(robot, q0, qf, terms=TERMS, samples=9, **kwargs)
