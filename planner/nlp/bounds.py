@@ -86,6 +86,14 @@ class SampleBounds(PathConstraint):
         distance = SCREEN_FRACTION * np.concatenate([span[lo], span[hi]])
         return self.margin_matrix(smp, solver=True) < distance[None, :]
 
+    def backoff(self) -> np.ndarray:
+        """Half the tolerance, but at most a quarter of a two-sided bound's width (a zero-width
+        state box, q0 = qf for a joint, stays feasible)."""
+        lo, hi = np.isfinite(self.lower), np.isfinite(self.upper)
+        width = np.where(lo & hi, self.upper - self.lower, np.inf)
+        half = np.minimum(super().backoff()[0], 0.25 * width)
+        return np.concatenate([half[lo], half[hi]])
+
     def column_scale(self) -> np.ndarray:
         """Size of each bound (at least 1e-3), lower bounds first like the columns."""
         lo, hi = np.isfinite(self.lower), np.isfinite(self.upper)

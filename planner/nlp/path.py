@@ -19,6 +19,7 @@ import numpy as np
 
 from planner.nlp.program import Samples
 
+BACKOFF = 0.5  # share of the tolerance the solver keeps as margin at its points (see backoff)
 UNITS = {"q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "qddd": "rad/s^3", "tau": "N m"}
 
 
@@ -73,9 +74,19 @@ class PathConstraint:
         """Margins (N, columns); without the fixed boundary rows when ``solver``."""
         raise NotImplementedError
 
+    def backoff(self) -> np.ndarray:
+        """Margin (columns,) the solver must keep at its points, in the margin's unit: half the tolerance.
+
+        The check reads the worst instants between the solver's points, which move a
+        little with every re-solve; asking the solver for half the tolerance at its
+        points leaves the other half for that shift (and for the solver's own
+        feasibility accuracy), so the exchange rounds end certified.
+        """
+        return np.full(self.columns, BACKOFF * self.tolerance)
+
     def margins(self, smp: Samples, active: np.ndarray | None = None) -> np.ndarray:
-        """Solver rows: margins at the used samples, of the ``active`` (row, column) entries."""
-        m = self.margin_matrix(smp, solver=True)
+        """Solver rows: margins less :meth:`backoff` at the used samples, of the ``active`` entries."""
+        m = self.margin_matrix(smp, solver=True) - self.backoff()[None, :]
         return m.ravel() if active is None else m[active]
 
     def jacobian(self, smp: Samples, active: np.ndarray | None = None) -> np.ndarray:

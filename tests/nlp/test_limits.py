@@ -145,7 +145,7 @@ def test_dense_check_failure_is_never_success_and_refinement_certifies():
     finer = solve(p, refine=0, resample=3)
     assert finer.status == "constraint_violated" and finer.extra["samples"] == 8 * 2**3 + 1
     assert -finer.margins["velocity_limits"] < 0.01 * -coarse.margins["velocity_limits"]
-    certified = solve(p, refine=1)
+    certified = solve(p)  # the default refinement rounds
     assert certified.success, certified.message
     assert certified.margins["velocity_limits"] >= -1e-6
     t = dense_times(certified)
