@@ -27,7 +27,7 @@ if TYPE_CHECKING:
     from robots import Robot
 
 DEFAULT_SAMPLES = 101
-SAMPLES_PER_TERM = 4  # samples - 1 >= 4 K: 8 samples per period of the highest harmonic cos(K pi s)
+SAMPLES_PER_TERM = 8  # samples - 1 >= 8 (K + 1): 16 samples per period of cos(K pi s), and 17 at K = 1
 DEFAULT_TF_MIN_S = 0.01
 DEFAULT_CLEARANCE_M = 0.02
 PROBLEM_FORMAT = "fourier-planner problem"
@@ -36,14 +36,20 @@ LIMIT_FIELDS = ("torque_limits", "velocity_limits", "accel_limits", "jerk_limits
 
 
 def min_samples(terms: int) -> int:
-    """Fewest samples (odd, >= 3) whose Simpson grid resolves K Fourier terms: 4 K + 1.
+    """Fewest samples whose Simpson grid resolves K Fourier terms: 8 (K + 1) + 1.
 
-    The highest harmonic cos(K pi s) has period 2 / K in normalised time; with fewer
-    than 8 samples per period the optimiser can shape the motion between samples (with
-    K = 60 on 101 samples it drives the torques to zero AT them while the true effort
-    integral is thousands of times larger), so such a K is refused, not solved.
+    The optimiser shapes the motion between samples when they are too few: with K = 60
+    on 101 samples it drives the torques to zero AT them while the true effort integral
+    is thousands of times larger. Measured on Example 1 (K = 1..8), the cost on the
+    samples differs from the dense-grid integral by 28-100 % at 4 K + 1 samples, by
+    0.4-2.5 % at 6-10 K + 1, and by at most 1.3 % (K = 1), 0.12 % (K >= 2) at this rule.
     """
-    return max(3, SAMPLES_PER_TERM * int(terms) + 1)
+    return SAMPLES_PER_TERM * (int(terms) + 1) + 1
+
+
+def max_terms_for(samples: int) -> int:
+    """Most Fourier terms K that ``samples`` resolve (the inverse of :func:`min_samples`)."""
+    return max(-1, (int(samples) - 1) // SAMPLES_PER_TERM - 1)
 
 
 def check_resolution(terms: int, samples: int) -> None:
@@ -51,8 +57,8 @@ def check_resolution(terms: int, samples: int) -> None:
     need = min_samples(terms)
     if samples < need:
         raise InvalidInputError(
-            f"terms K = {terms} needs samples >= {need} (4 K + 1: 8 samples per period of the highest "
-            f"Fourier harmonic, or the cost integral aliases), got samples = {samples}; "
+            f"terms K = {terms} needs samples >= {need} (8 (K + 1) + 1, or the optimiser shapes the "
+            f"motion between samples and the cost integral is wrong), got samples = {samples}; "
             "raise samples or lower terms"
         )
 

@@ -18,8 +18,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from planner._checks import non_negative, whole
+from planner.exceptions import InvalidInputError
 from planner.model.basis import Trajectory
-from planner.model.problem import Problem
+from planner.model.problem import Problem, max_terms_for, min_samples
 from planner.model.result import Result
 from planner.model.search import TermsStep
 from planner.nlp.program import NLP
@@ -75,14 +76,21 @@ def solve_auto_terms(
         iterations and evaluations of all the solves.
     """
     auto = AutoTerms() if auto is None else auto
+    top = min(auto.max_terms, max_terms_for(problem.samples))
+    if top < 1:
+        raise InvalidInputError(
+            f"terms='auto' needs samples >= {min_samples(1)} (one Fourier term), got samples = {problem.samples}"
+        )
     rows: list[TermsStep] = []
     best: Result | None = None
     first: Result | None = None
     previous: Result | None = None
     reason = f"reached max_terms = {auto.max_terms}"
+    if top < auto.max_terms:
+        reason = f"samples = {problem.samples} resolve at most K = {top} (samples >= 8 (K + 1) + 1)"
     nit = nfev = 0
     elapsed = 0.0
-    for K in range(1, auto.max_terms + 1):
+    for K in range(1, top + 1):
         pk = replace(problem, terms=K)
         start = x0 if previous is None else with_one_more_term(pk, previous)
         res = solve_one(pk, x0=start, **options)

@@ -105,7 +105,7 @@ CENTER = np.array(OBSTACLE_SPHERE["center"])
 )
 def test_distance_jacobian_matches_finite_differences(obstacle):
     name, q0, qf, kwargs = OBSTACLE_CASE
-    p = Problem(robots.load(name), q0, qf, terms=TERMS, samples=9, obstacles=[obstacle], **kwargs)
+    p = Problem(robots.load(name), q0, qf, terms=TERMS, samples=25, obstacles=[obstacle], **kwargs)
     nlp = NLP(p)
     (c,) = distance_constraints(p)
     x = random_point(nlp, 5)
@@ -121,7 +121,7 @@ def test_self_collision_jacobian_matches_finite_differences():
     name, q0, qf, kwargs = OBSTACLE_CASE
     pair = ("wrist_3_link", "upper_arm_link")
     p = Problem(
-        robots.load(name), q0, qf, terms=TERMS, samples=9, self_collision=[pair], clearance=0.0, **kwargs
+        robots.load(name), q0, qf, terms=TERMS, samples=25, self_collision=[pair], clearance=0.0, **kwargs
     )
     nlp = NLP(p)
     (c,) = distance_constraints(p)

@@ -145,7 +145,7 @@ def test_free_final_configuration_columns_and_equality_jacobians(ur5):
     goal = FrameTarget.from_se3("tool0", target)
     for tf_range in (None, (1.0, 2.0)):
         extra = dict(via_points=vias) if tf_range is None else dict(tf_range=tf_range)
-        p = Problem(ur5, UR5_Q0, goal=goal, posture=UR5_TARGET_Q, tf=1.5, terms=TERMS, samples=9, **extra)
+        p = Problem(ur5, UR5_Q0, goal=goal, posture=UR5_TARGET_Q, tf=1.5, terms=TERMS, samples=25, **extra)
         check_free_final_jacobians(p)
 
 

@@ -36,7 +36,7 @@ def case(request):
     name, kwargs = CASES[request.param]
     robot = robots.load(name)
     q0, qf = GOALS[name]
-    problem = Problem(robot, q0, qf, terms=2, samples=21, **kwargs)
+    problem = Problem(robot, q0, qf, terms=2, samples=25, **kwargs)
     nlp = NLP(problem)
     return problem, nlp, random_point(nlp, np.random.default_rng(11))
 

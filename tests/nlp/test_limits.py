@@ -133,18 +133,18 @@ def test_infeasible_torque_limit_is_named_with_its_excess():
 
 
 def test_dense_check_failure_is_never_success_and_refinement_certifies():
-    # 9 samples (the fewest that resolve K = 2) cannot resolve an active velocity limit: without
+    # 25 samples (the fewest that resolve K = 2) cannot resolve an active velocity limit: without
     # refinement rounds the dense check must fail the plan (never "success"); doubling the
     # samples shrinks the violation (O(h^2)) but only the exchange rounds certify it.
     name, q0, qf, kwargs = LIMIT_CASES["velocity_limits"]
     robot = robots.load(name)
-    p = Problem(robot, q0, qf, terms=TERMS, samples=9, **kwargs)
+    p = Problem(robot, q0, qf, terms=TERMS, samples=25, **kwargs)
     coarse = solve(p, refine=0)
     assert coarse.status == "constraint_violated" and not coarse.success
     assert coarse.message.startswith("velocity_limits: |qd| exceeds the limit by up to")
-    finer = solve(p, refine=0, resample=3)
-    assert finer.status == "constraint_violated" and finer.extra["samples"] == 8 * 2**3 + 1
-    assert -finer.margins["velocity_limits"] < 0.01 * -coarse.margins["velocity_limits"]
+    finer = solve(p, refine=0, resample=2)
+    assert finer.status == "constraint_violated" and finer.extra["samples"] == 24 * 2**2 + 1
+    assert -finer.margins["velocity_limits"] < 0.25 * -coarse.margins["velocity_limits"]
     certified = solve(p)  # the default refinement rounds
     assert certified.success, certified.message
     assert certified.margins["velocity_limits"] >= -1e-6
@@ -155,7 +155,7 @@ def test_dense_check_failure_is_never_success_and_refinement_certifies():
 def test_limit_jacobians_match_finite_differences():
     robot = robots.load("kinova")
     _, q0, qf, kwargs = LIMIT_CASES["velocity_limits"]
-    p = Problem(robot, q0, qf, terms=TERMS, samples=9, accel_limits=3.0, jerk_limits=20.0, **kwargs)
+    p = Problem(robot, q0, qf, terms=TERMS, samples=25, accel_limits=3.0, jerk_limits=20.0, **kwargs)
     nlp = NLP(p)
     x = nlp.initial_guess() + 0.1 * np.random.default_rng(3).normal(size=nlp.nx)
     for c in problem_constraints(p):

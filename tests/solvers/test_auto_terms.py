@@ -87,7 +87,7 @@ def test_the_table_is_saved_and_loaded(auto101, tmp_path):
 )
 def test_bad_settings_name_the_value(kwargs, text):
     with pytest.raises(InvalidInputError, match=text.replace("(", r"\(").replace(")", r"\)")):
-        solve(example1("unconstrained", samples=11), **kwargs)
+        solve(example1("unconstrained", samples=25), **kwargs)
 
 
 def test_auto_terms_settings_validate():

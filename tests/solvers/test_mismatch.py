@@ -42,7 +42,7 @@ def no_velocity_terms():
 
 
 def test_sensitivity_jacobian_matches_finite_differences():
-    problem = example2(samples=21)
+    problem = example2(samples=25)
     cost = MismatchCost(final_weight=100.0, rate_weight=0.1, final_rate_weight=1.0)
     model = SimplifiedDynamics(problem.robot, "coriolis")
     # Fixed-step RK4: the sensitivity equations integrated by the same RK4 are the exact
@@ -103,7 +103,7 @@ def test_ur5_plan_for_a_controller_without_coriolis():
 
 
 def test_finite_difference_gradient_takes_the_same_steps():
-    problem = example2(samples=21)
+    problem = example2(samples=25)
     fd = solve_mismatch(problem, "coriolis", gradient="finite-difference", maxiter=2, rtol=1e-9, atol=1e-11)
     sens = solve_mismatch(problem, "coriolis", maxiter=2)
     assert fd.gradient == "finite-difference"
@@ -132,14 +132,14 @@ def test_result_file_holds_plan_and_simulated_motion(no_coriolis, tmp_path):
 
 
 def test_bad_inputs_raise():
-    problem = example2(samples=21)
+    problem = example2(samples=25)
     with pytest.raises(InvalidInputError, match="final_weight must be a finite number >= 0"):
         MismatchCost(final_weight=-1.0)
     with pytest.raises(InvalidInputError, match="unknown gradient 'adjoint'; allowed: sensitivity"):
         solve_mismatch(problem, "coriolis", gradient="adjoint")
     with pytest.raises(InvalidInputError, match="unknown effect 'friction'"):
         solve_mismatch(problem, "friction")
-    free = Problem(problem.robot, problem.q0, problem.qf, tf_range=(0.5, 2.0), samples=21)
+    free = Problem(problem.robot, problem.q0, problem.qf, tf_range=(0.5, 2.0), samples=25)
     with pytest.raises(InvalidInputError, match="fixed final time"):
         solve_mismatch(free, "coriolis")
 
@@ -147,7 +147,7 @@ def test_bad_inputs_raise():
 def test_cli_json_reports_open_and_closed_loop(capsys, tmp_path):
     out = tmp_path / "mismatch.json"
     code = main(
-        ["mismatch", *EXAMPLE1, "--neglect", "coriolis", "--samples", "21", "--json", "--out", str(out)]
+        ["mismatch", *EXAMPLE1, "--neglect", "coriolis", "--samples", "25", "--json", "--out", str(out)]
     )
     captured = capsys.readouterr()
     assert code == 0, captured.err
@@ -182,7 +182,7 @@ def test_cli_bad_input_is_one_line_and_exit_2(capsys, extra, message):
 def test_example_script_runs():
     # The example as a user runs it, with a small budget to keep the suite fast.
     proc = subprocess.run(
-        [sys.executable, str(ROOT / "examples" / "paper_example2.py"), "--maxiter", "5", "--samples", "21"],
+        [sys.executable, str(ROOT / "examples" / "paper_example2.py"), "--maxiter", "5", "--samples", "25"],
         capture_output=True, text=True, cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)}, timeout=300,
     )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
