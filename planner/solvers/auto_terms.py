@@ -79,7 +79,8 @@ def solve_auto_terms(
     top = min(auto.max_terms, max_terms_for(problem.samples))
     if top < 1:
         raise InvalidInputError(
-            f"terms='auto' needs samples >= {min_samples(1)} (one Fourier term), got samples = {problem.samples}"
+            f"terms='auto' needs samples >= {min_samples(1)} (one Fourier term), "
+            f"got samples = {problem.samples}"
         )
     rows: list[TermsStep] = []
     best: Result | None = None
