@@ -87,7 +87,7 @@ class SampleBounds(PathConstraint):
         return self.margin_matrix(smp, solver=True) < distance[None, :]
 
     def backoff(self) -> np.ndarray:
-        """Half the tolerance, but at most a quarter of a two-sided bound's width (a zero-width
+        """BACKOFF x tolerance, but at most a quarter of a two-sided bound's width (a zero-width
         state box, q0 = qf for a joint, stays feasible)."""
         lo, hi = np.isfinite(self.lower), np.isfinite(self.upper)
         width = np.where(lo & hi, self.upper - self.lower, np.inf)

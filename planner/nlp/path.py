@@ -19,7 +19,7 @@ import numpy as np
 
 from planner.nlp.program import Samples
 
-BACKOFF = 0.5  # share of the tolerance the solver keeps as margin at its points (see backoff)
+BACKOFF = 0.1  # share of the tolerance the solver keeps as margin at its points (see backoff)
 UNITS = {"q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "qddd": "rad/s^3", "tau": "N m"}
 
 
@@ -75,11 +75,11 @@ class PathConstraint:
         raise NotImplementedError
 
     def backoff(self) -> np.ndarray:
-        """Margin (columns,) the solver must keep at its points, in the margin's unit: half the tolerance.
+        """Margin (columns,) the solver must keep at its points, in the margin's unit: BACKOFF x tolerance.
 
         The check reads the worst instants between the solver's points, which move a
-        little with every re-solve; asking the solver for half the tolerance at its
-        points leaves the other half for that shift (and for the solver's own
+        little with every re-solve; asking the solver for a tenth of the tolerance at its
+        points leaves room for that shift (and for the solver's own
         feasibility accuracy), so the exchange rounds end certified.
         """
         return np.full(self.columns, BACKOFF * self.tolerance)
