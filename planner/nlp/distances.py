@@ -20,7 +20,7 @@ if TYPE_CHECKING:
     from planner.model.problem import Problem
 
 SCREEN_DISTANCE_M = 0.10  # a pair joins the NLP once its distance is below clearance + this
-DISTANCE_TOLERANCE_M = 1e-6  # violation of the clearance accepted on the dense grid [m]
+DISTANCE_TOLERANCE_M = 1e-5  # violation of the clearance accepted on the check grid [m] (10 um)
 
 
 class DistanceConstraint(PathConstraint):

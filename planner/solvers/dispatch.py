@@ -51,7 +51,7 @@ def solve(
     maxiter: int | None = None,
     tol: float | None = None,
     x0: np.ndarray | None = None,
-    refine: int = 5,
+    refine: int = 10,
     resample: int = 0,
     terms: int | str | None = None,
     max_terms: int = DEFAULT_MAX_TERMS,

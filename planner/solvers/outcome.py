@@ -21,7 +21,7 @@ class Options:
     method: str
     maxiter: int | None = None
     tol: float | None = None
-    refine: int = 5
+    refine: int = 10
     resample: int = 0
 
 

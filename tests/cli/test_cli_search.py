@@ -17,7 +17,7 @@ def test_terms_auto_prints_the_table_of_j_per_k(capsys, tmp_path):
     rows = [line.split() for line in out.splitlines() if line.strip().split(" ")[0] in {"1", "2", "3", "4"}]
     assert [r[0] for r in rows] == ["1", "2", "3", "4"]
     assert float(rows[0][1]) == pytest.approx(102.52, abs=0.01)
-    assert float(rows[1][1]) == pytest.approx(97.488, abs=0.001)
+    assert float(rows[1][1]) == pytest.approx(97.486, abs=0.001)  # the dense-grid integral
     saved = json.loads((tmp_path / "p.json").read_text())
     assert [r["terms"] for r in saved["cost_by_terms"]] == [1, 2, 3, 4]
     assert saved["parameters"]["terms"] == 4
