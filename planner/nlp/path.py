@@ -19,6 +19,7 @@ import numpy as np
 
 from planner.nlp.program import Samples
 
+BACKOFF = 0.1  # share of the tolerance the solver keeps as margin at its points (see backoff)
 UNITS = {"q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "qddd": "rad/s^3", "tau": "N m"}
 
 
@@ -42,6 +43,19 @@ class PathConstraint:
         return False
 
     @property
+    def kinematic_order(self) -> int | None:
+        """Time-derivative order (0..3) of the bounded joint quantity, or None for any other kind.
+
+        A kinematic bound's worst values lie at the roots of the next derivative of the
+        closed form, which the certification finds exactly; other kinds are searched.
+        """
+        return None
+
+    def bounded_joints(self) -> np.ndarray:
+        """Joints (indices) a kinematic bound limits; empty for any other kind."""
+        return np.empty(0, dtype=int)
+
+    @property
     def screened(self) -> bool:
         """True when the solver gets only the rows :meth:`screen` keeps; False: every row."""
         return True
@@ -60,9 +74,19 @@ class PathConstraint:
         """Margins (N, columns); without the fixed boundary rows when ``solver``."""
         raise NotImplementedError
 
+    def backoff(self) -> np.ndarray:
+        """Margin (columns,) the solver must keep at its points, in the margin's unit: BACKOFF x tolerance.
+
+        The check reads the worst instants between the solver's points, which move a
+        little with every re-solve; asking the solver for a tenth of the tolerance at its
+        points leaves room for that shift (and for the solver's own
+        feasibility accuracy), so the exchange rounds end certified.
+        """
+        return np.full(self.columns, BACKOFF * self.tolerance)
+
     def margins(self, smp: Samples, active: np.ndarray | None = None) -> np.ndarray:
-        """Solver rows: margins at the used samples, of the ``active`` (row, column) entries."""
-        m = self.margin_matrix(smp, solver=True)
+        """Solver rows: margins less :meth:`backoff` at the used samples, of the ``active`` entries."""
+        m = self.margin_matrix(smp, solver=True) - self.backoff()[None, :]
         return m.ravel() if active is None else m[active]
 
     def jacobian(self, smp: Samples, active: np.ndarray | None = None) -> np.ndarray:

@@ -24,7 +24,7 @@ class Options:
     method: str
     maxiter: int | None = None
     tol: float | None = None
-    refine: int = 5
+    refine: int = 10
     resample: int = 0
     callback: Callable[[int, float, float, float], None] | None = None
     time_limit: float | None = None
