@@ -19,6 +19,7 @@ from planner._checks import metres as _length
 from planner._checks import point as _point
 from planner._files import read_json
 from planner.exceptions import InvalidInputError
+from planner.model.document import Document, shown
 
 OBSTACLE_TYPES = ("sphere", "box", "capsule")
 CLI_FORMS = "sphere:x,y,z,r | box:x,y,z,sx,sy,sz[,roll,pitch,yaw] | capsule:ax,ay,az,bx,by,bz,r"
@@ -258,17 +259,37 @@ def parse_obstacle(spec: str) -> Obstacle:
     return Capsule(v[:3], v[3:6], v[6])
 
 
+def read_obstacle(doc: Document) -> Obstacle:
+    """An obstacle from a file's JSON object (the shared schema), every field checked."""
+    allowed = f"one of {', '.join(OBSTACLE_TYPES)}"
+    kind = doc.raw("type", allowed)
+    if kind not in OBSTACLE_TYPES:
+        raise doc.error("type", allowed, shown(kind))
+    if kind == "sphere":
+        return Sphere(doc.array("center", (3,), " [m]"), doc.number("radius", above=0.0, unit=" [m]"))
+    if kind == "capsule":
+        a, b = (doc.array(k, (3,), " [m]") for k in ("a", "b"))
+        return Capsule(a, b, doc.number("radius", above=0.0, unit=" [m]"))
+    center = doc.array("center", (3,), " [m]")
+    size = doc.array("size", (3,), " (full edge lengths > 0) [m]")
+    if np.any(size <= 0):
+        raise doc.error("size", "3 edge lengths > 0 [m]", shown(size.tolist()))
+    return Box(center, size, doc.array("rpy", (3,), " [rad]", default=[0.0, 0.0, 0.0]))
+
+
 def load_obstacles(path: str | Path) -> list[Obstacle]:
-    """Obstacles from a JSON file: a list of obstacle dicts, or {"obstacles": [...]}.
+    """Obstacles from a JSON file: a list of obstacle objects, or {"obstacles": [...]}.
 
     A trajectory file written by a plan with obstacles also qualifies: its
-    ``extra.obstacles`` are read.
+    ``extra.obstacles`` are read. Every entry is checked (:func:`read_obstacle`).
     """
-    doc = read_json(path, "obstacle file")
-    if isinstance(doc, dict):
-        doc = doc.get("obstacles", doc.get("extra", {}).get("obstacles"))
-    if not isinstance(doc, list):
-        raise InvalidInputError(
-            f"obstacle file '{path}' must hold a list of obstacles or {{\"obstacles\": [...]}}"
-        )
-    return [obstacle_from_dict(o, f"obstacles[{k}]") for k, o in enumerate(doc)]
+    data = read_json(path, "obstacle file")
+    allowed = 'a list of obstacles, {"obstacles": [...]} or a trajectory file with obstacles'
+    if not isinstance(data, (list, dict)):
+        raise InvalidInputError(f"obstacle file '{path}' must hold {allowed}, got {shown(data)}")
+    doc = Document({"obstacles": data} if isinstance(data, list) else data, "obstacle file", path)
+    if "obstacles" not in doc and "extra" in doc:
+        doc = doc.section("extra")
+    if "obstacles" not in doc:
+        raise doc.invalid(f"it must hold {allowed}")
+    return [read_obstacle(doc.entry("obstacles", k, o)) for k, o in enumerate(doc.items("obstacles"))]

@@ -18,9 +18,12 @@ import numpy as np
 from planner._checks import is_whole, non_negative, real, seconds, whole
 from planner._checks import limits as _limits
 from planner._checks import vector as _vector
-from planner._files import inf_for_null, read_json, to_json, write_json_atomic
+from planner._files import read_json, to_json, write_json_atomic
 from planner.exceptions import InvalidInputError
+from planner.model.document import Document
 from planner.model.obstacles import Obstacle, obstacle_from_dict
+from planner.model.problem_file import WHAT as PROBLEM_WHAT
+from planner.model.problem_file import read_problem, read_robot
 from planner.model.targets import FrameTarget, ViaPoint
 
 if TYPE_CHECKING:
@@ -152,32 +155,22 @@ class Problem:
 
     @classmethod
     def from_dict(cls, doc: object, path: object = "<dict>") -> Problem:
-        """A Problem from its JSON document, reloading its robot by spec (``path`` names it in errors)."""
+        """A Problem from its JSON document, reloading its robot by spec (``path`` names it in errors).
+
+        Every key is checked (:mod:`planner.model.problem_file`); keys left out take the defaults.
+        """
         import robots
 
-        if not isinstance(doc, dict) or doc.get("format") != PROBLEM_FORMAT:
-            raise InvalidInputError(f"'{path}' is not a fourier-planner problem file")
+        checked = Document.of(doc, PROBLEM_WHAT, path, PROBLEM_FORMAT, VERSION)  # type: ignore[arg-type]
         try:
-            robot = robots.load(doc["robot"], joints=doc["joints"], reference=doc["locked_configuration"])
-            names = ("q0", "qf", "qd0", "qdf", "qdd0", "qddf", "tf", "t0", "terms", "samples", "state_box")
-            names += ("position_limits", "weights", "accel_weight", "time_weight", "check_factor")
-            fields = {k: doc[k] for k in (*names, "clearance", "posture", "posture_weight")}
-            fields.update({k: None if doc[k] is None else inf_for_null(doc[k]) for k in LIMIT_FIELDS})
-            if doc["tf_range"] is not None:
-                fields["tf_range"] = tuple(inf_for_null(doc["tf_range"]))
-            goal = doc["goal"]
-            fields["goal"] = None if goal is None else FrameTarget(**goal)
-            fields["obstacles"] = [obstacle_from_dict(o) for o in doc["obstacles"]]
-            fields["self_collision"] = [tuple(pair) for pair in doc["self_collision"]]
-            fields["via_points"] = [
-                ViaPoint(
-                    v["time"], q=v["q"], target=None if v["target"] is None else FrameTarget(**v["target"])
-                )
-                for v in doc["via_points"]
-            ]
-        except (KeyError, TypeError) as exc:
-            raise InvalidInputError(f"problem file '{path}' lacks or mistypes a field: {exc}") from None
-        return cls(robot, **fields)
+            robot = robots.load(**read_robot(checked))
+        except InvalidInputError as exc:
+            raise type(exc)(f"{PROBLEM_WHAT} '{path}': {exc}") from None
+        fields = read_problem(checked, robot.joints)
+        try:
+            return cls(robot, **fields)
+        except InvalidInputError as exc:
+            raise type(exc)(f"{PROBLEM_WHAT} '{path}': {exc}") from None
 
     def save(self, path) -> None:
         """Save as JSON, atomically (:meth:`load` reads it back): a failing case can be replayed."""
@@ -186,7 +179,7 @@ class Problem:
     @classmethod
     def load(cls, path) -> Problem:
         """Read a Problem saved by :meth:`save`, reloading its robot by spec."""
-        return cls.from_dict(read_json(path, "problem file"), path)
+        return cls.from_dict(read_json(path, PROBLEM_WHAT), path)
 
     @property
     def n(self) -> int:

@@ -32,9 +32,11 @@ from pathlib import Path
 
 import numpy as np
 
-from planner._files import read_json, to_json, write_json_atomic
-from planner.exceptions import InvalidInputError, SolveError
+from planner._files import to_json, write_json_atomic
+from planner.exceptions import SolveError
 from planner.model.basis import Trajectory
+from planner.model.document import Document
+from planner.model.result_file import WHAT, read_trajectory, result_fields
 from planner.model.search import StartOutcome, TermsStep, spread
 
 FORMAT = "fourier-planner trajectory"
@@ -230,80 +232,22 @@ class Result:
         write_json_atomic(self.to_dict(), path)
 
     @classmethod
-    def from_dict(cls, doc: dict) -> Result:
-        """A Result from a checked trajectory document (see :func:`load_document`)."""
-        traj = trajectory_from_dict(doc)
-        n = traj.n
-
-        def rows(key: str) -> np.ndarray:
-            return _array(doc, key).reshape(-1, n)
-
-        margins = {k: (np.inf if v is None else float(v)) for k, v in doc.get("margins", {}).items()}
-        return cls(
-            robot=doc["robot"],
-            joints=tuple(doc["joints"]),
-            trajectory=traj,
-            cost=float(doc["cost"]),
-            initial_cost=float(doc["initial_cost"]),
-            success=bool(doc["success"]),
-            status=as_status(doc["status"]),
-            message=str(doc.get("message", "")),
-            method=str(doc.get("method", "")),
-            nit=int(doc.get("iterations", 0)),
-            nfev=int(doc.get("evaluations", 0)),
-            solve_time_s=float(doc.get("solve_time_s", 0.0)),
-            x=np.asarray(doc.get("x", []), dtype=float),
-            t=_array(doc, "t"),
-            q=rows("q"),
-            qd=rows("qd"),
-            qdd=rows("qdd"),
-            tau=rows("tau"),
-            cost_terms={k: float(v) for k, v in doc.get("cost_terms", {}).items()},
-            margins=margins,
-            extra=dict(doc.get("extra", {})),
-            cost_by_terms=tuple(TermsStep.from_dict(r) for r in doc.get("cost_by_terms") or ()),
-            starts=tuple(StartOutcome.from_dict(s) for s in doc.get("starts") or ()),
-        )
+    def from_dict(cls, doc: dict, path: str | Path = "<dict>") -> Result:
+        """A Result from a trajectory document, every key checked (``path`` names it in errors)."""
+        fields = result_fields(Document(doc, WHAT, path))
+        return cls(**{**fields, "status": as_status(fields["status"])})
 
     @classmethod
     def load(cls, path: str | Path) -> Result:
         """Load a JSON trajectory file back into a Result with its exact closed form."""
-        return cls.from_dict(load_document(path))
+        return cls.from_dict(load_document(path), path)
 
 
-def _array(doc: dict, key: str, shape: tuple[int, ...] | None = None) -> np.ndarray:
-    try:
-        arr = np.array(doc[key], dtype=float)  # null (non-finite) reads back as nan
-    except KeyError:
-        raise InvalidInputError(f"trajectory file lacks '{key}'") from None
-    except (TypeError, ValueError):
-        raise InvalidInputError(f"trajectory file field '{key}' is not numeric") from None
-    if shape is not None and arr.shape != shape:
-        raise InvalidInputError(f"trajectory file field '{key}' has shape {arr.shape}, expected {shape}")
-    return arr
-
-
-def trajectory_from_dict(doc: dict) -> Trajectory:
-    """The closed-form Trajectory of a trajectory document."""
-    try:
-        par = doc["parameters"]
-        n, K = len(doc["joints"]), int(par["terms"])
-        t0, tf = float(doc["t0"]), float(doc["tf"])
-    except (KeyError, TypeError, ValueError):
-        raise InvalidInputError("trajectory file lacks joints, t0, tf or parameters.terms") from None
-    vecs = {k: _array(par, k, (n,)) for k in ("q0", "qd0", "qdd0", "qf", "qdf", "qddf")}
-    a = _array(par, "a").reshape(n, K)
-    b = _array(par, "b").reshape(n, K)
-    return Trajectory(
-        t0, tf, vecs["q0"], vecs["qd0"], vecs["qdd0"], vecs["qf"], vecs["qdf"], vecs["qddf"], a, b
-    )
+def trajectory_from_dict(doc: dict, path: str | Path = "<dict>") -> Trajectory:
+    """The closed-form Trajectory of a trajectory document (checked like :meth:`Result.from_dict`)."""
+    return read_trajectory(Document(doc, WHAT, path))
 
 
 def load_document(path: str | Path) -> dict:
-    """Read and check the JSON of a trajectory file."""
-    doc = read_json(path, "trajectory file")
-    if not isinstance(doc, dict) or doc.get("format") != FORMAT:
-        raise InvalidInputError(f"'{path}' is not a fourier-planner trajectory file")
-    if doc.get("version") != VERSION:
-        raise InvalidInputError(f"'{path}' has version {doc.get('version')!r}; this library reads {VERSION}")
-    return doc
+    """The JSON object of a trajectory file, its format and version checked."""
+    return Document.read(path, WHAT, FORMAT, VERSION).data

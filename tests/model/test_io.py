@@ -102,8 +102,8 @@ def test_bad_problem_file(tmp_path):
     from planner.io import load_problem
 
     path = tmp_path / "p.json"
-    path.write_text('{"format": "fourier-planner problem", "robot": "two-link"}')
-    with pytest.raises(InvalidInputError, match="lacks or mistypes a field"):
+    path.write_text('{"format": "fourier-planner problem", "version": 1, "robot": "two-link"}')
+    with pytest.raises(InvalidInputError, match=r"p.json' lacks 'q0' \(2 finite numbers"):
         load_problem(path)
     with pytest.raises(InvalidInputError, match="does not exist"):
         load_problem(tmp_path / "none.json")
