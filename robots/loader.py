@@ -12,6 +12,7 @@ import pinocchio as pin
 from planner.exceptions import RobotLoadError
 from robots.model import Robot, reduce
 from robots.two_link import TWO_LINK_NAME, two_link_urdf
+from robots.urdf import mimic_joints, quietly
 
 
 def example_robot_names() -> list[str]:
@@ -45,7 +46,15 @@ def load(
         reference: full-model configuration at which locked joints are held;
             default: the robot's reference posture (example-robot-data) or neutral.
     """
+    if not isinstance(spec, (str, os.PathLike)) or not os.fspath(spec):
+        raise RobotLoadError(f"robot must be {_describe_allowed()}, got {spec!r}")
     text = os.fspath(spec)
+    if not isinstance(text, str):
+        raise RobotLoadError(f"robot must be {_describe_allowed()}, got {spec!r}")
+    if joints is not None and (
+        isinstance(joints, str) or not all(isinstance(j, str) for j in joints)  # type: ignore[union-attr]
+    ):
+        raise RobotLoadError(f"joints must be a list of joint names, got {joints!r}")
     if text == TWO_LINK_NAME:
         xml = two_link_urdf()
         model = pin.buildModelFromXML(xml)
@@ -57,11 +66,12 @@ def load(
     if path.suffix.lower() == ".urdf" or os.sep in text or path.exists():
         return _load_urdf(path, joints, package_dirs, reference)
     if text in example_robot_names():
-        import example_robot_data
+        from example_robot_data.robots_loader import loader
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            wrapper = example_robot_data.load(text)
+            found = loader(text)
+        wrapper = found.robot
         ref = getattr(wrapper, "q0", None)
         ref = pin.neutral(wrapper.model) if ref is None else ref
         ref = ref if reference is None else reference
@@ -73,17 +83,26 @@ def load(
             joints,
             _checked(wrapper.model, ref),
             text,
+            mimic_joints(Path(found.df_path)),
         )
     raise RobotLoadError(f"unknown robot '{text}': give {_describe_allowed()}")
 
 
-def _checked(model: pin.Model, reference: np.ndarray) -> np.ndarray:
-    reference = np.asarray(reference, dtype=float)
-    if reference.shape != (model.nq,):
+def _checked(model: pin.Model, reference: object) -> np.ndarray:
+    """The reference configuration as nq finite numbers, else RobotLoadError."""
+    try:
+        values = np.asarray(reference, dtype=float)
+    except (TypeError, ValueError):
         raise RobotLoadError(
-            f"reference configuration has {reference.size} values; the model needs nq = {model.nq}"
+            f"reference configuration must be {model.nq} numbers, got {reference!r}"
+        ) from None
+    if values.shape != (model.nq,):
+        raise RobotLoadError(
+            f"reference configuration has {values.size} values; the model needs nq = {model.nq}"
         )
-    return reference
+    if not np.all(np.isfinite(values)):
+        raise RobotLoadError(f"reference configuration must be finite numbers, got {values.tolist()}")
+    return values
 
 
 def _load_urdf(
@@ -94,20 +113,22 @@ def _load_urdf(
 ) -> Robot:
     if not path.is_file():
         raise RobotLoadError(f"URDF file '{path}' does not exist; give {_describe_allowed()}")
-    try:
-        model = pin.buildModelFromUrdf(str(path))
-    except Exception as exc:  # pinocchio raises plain RuntimeError/ValueError
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise RobotLoadError(f"cannot read URDF '{path}': {first}") from exc
+    model = quietly(path, lambda: pin.buildModelFromUrdf(str(path)))
     # package://NAME/... resolves against any folder holding NAME: try every ancestor.
     dirs = [str(p) for p in (package_dirs or [])] + [str(p) for p in path.resolve().parents]
     geoms = []
     for kind in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION):
         try:
-            geoms.append(pin.buildGeomFromUrdf(model, str(path), kind, package_dirs=dirs))
-        except Exception as exc:  # meshes that cannot be found: plan without that geometry
-            first = (str(exc).strip().splitlines() or [type(exc).__name__])[0]
-            warnings.warn(f"{path.name}: no {kind.name.lower()} geometry ({first})", stacklevel=3)
+            geoms.append(
+                quietly(path, lambda k=kind: pin.buildGeomFromUrdf(model, str(path), k, package_dirs=dirs))
+            )
+        except RobotLoadError as exc:  # meshes that cannot be found: plan without that geometry
+            reason = str(exc).partition(": ")[2]
+            warnings.warn(f"{path.name}: no {kind.name.lower()} geometry ({reason})", stacklevel=3)
             geoms.append(None)
     ref = pin.neutral(model) if reference is None else reference
-    return reduce(path.stem, model, geoms[0], geoms[1], joints, _checked(model, ref), str(path))
+    # the absolute path: a plan made here can be replayed and plotted from any folder
+    source = str(path.resolve())
+    return reduce(
+        path.stem, model, geoms[0], geoms[1], joints, _checked(model, ref), source, mimic_joints(path)
+    )

@@ -148,6 +148,21 @@ def plannable_joints(model: pin.Model) -> list[str]:
     return names
 
 
+def _refuse_mimic(name: str, joints: list[str], mimic: dict[str, str]) -> None:
+    """InvalidInputError if a planned joint is a mimic joint or the joint one follows."""
+    for follower, leader in mimic.items():
+        if follower in joints or leader in joints:
+            role = (
+                f"joint '{follower}' of robot '{name}' mimics joint '{leader}'"
+                if follower in joints
+                else f"joint '{leader}' of robot '{name}' drives mimic joint '{follower}'"
+            )
+            raise InvalidInputError(
+                f"{role} (URDF <mimic>); mimic joints cannot be planned: "
+                f"choose joints without '{follower}' and '{leader}' (--joints)"
+            )
+
+
 def reduce(
     name: str,
     model: pin.Model,
@@ -156,8 +171,13 @@ def reduce(
     joints: list[str] | None,
     reference: np.ndarray,
     source: str | None,
+    mimic: dict[str, str] | None = None,
 ) -> Robot:
-    """Lock every joint but ``joints`` (default: :func:`plannable_joints`) at ``reference``."""
+    """Lock every joint but ``joints`` (default: :func:`plannable_joints`) at ``reference``.
+
+    ``mimic`` maps each URDF mimic joint to the joint it follows; planning either is refused
+    (the planner would move them independently).
+    """
     available = [model.names[j] for j in range(1, model.njoints)]
     if joints is None:
         joints = plannable_joints(model)
@@ -178,6 +198,7 @@ def reduce(
             raise InvalidInputError(f"joints listed twice in {joints}")
     if not joints:
         raise InvalidInputError(f"robot '{name}' has no joint to plan")
+    _refuse_mimic(name, joints, mimic or {})
     lock = [model.getJointId(n) for n in available if n not in joints]
     geoms = [g for g in (visual_model, collision_model) if g is not None]
     if lock:
