@@ -59,6 +59,40 @@ def read_json(path: str | Path, what: str) -> object:
         raise InvalidInputError(f"{what} '{path}' is not valid JSON: {exc}") from None
 
 
+def check_output_path(path: str | Path, what: str = "", probe: bool = False) -> Path:
+    """``path`` if a file can be written there, else one-line InvalidInputError naming ``what``.
+
+    Refused: an empty name, a name ending in a path separator, an existing directory, a
+    folder that does not exist or is not a folder, a folder this process may not write in.
+    ``probe`` also creates and removes a temporary file there (what the atomic writer will
+    do), which catches what permissions do not tell (read-only file systems, /proc, root).
+    """
+    text = os.fspath(path)
+    label = f"{what} '{text}'" if what else f"'{text}'"
+    if not text.strip():
+        raise InvalidInputError(f"{what or 'output'} file name is empty; give a file path")
+    if text.endswith(("/", os.sep)) or Path(text).is_dir():
+        raise InvalidInputError(f"cannot write {label}: it is a directory; give a file name")
+    out = Path(text)
+    directory = out.parent
+    if not directory.exists():
+        raise InvalidInputError(f"cannot write {label}: directory '{directory}' does not exist")
+    if not directory.is_dir():
+        raise InvalidInputError(f"cannot write {label}: '{directory}' is not a directory")
+    if not os.access(directory, os.W_OK | os.X_OK):
+        raise InvalidInputError(f"cannot write {label}: no permission to write in '{directory}'")
+    if probe:
+        trial = directory / f".{out.name}.{secrets.token_hex(6)}.tmp"
+        try:
+            os.close(os.open(trial, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
+            os.unlink(trial)
+        except OSError as exc:
+            raise InvalidInputError(
+                f"cannot write {label}: no file can be created in '{directory}' ({exc.strerror})"
+            ) from None
+    return out
+
+
 @contextmanager
 def atomic_path(path: str | Path) -> Iterator[Path]:
     """A fresh temporary file next to ``path``, renamed onto ``path`` if the block succeeds.
@@ -67,12 +101,8 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     is never half-written, and on error the temporary file is removed. The file is
     created with the usual umask permissions, like ``open(path, "w")`` would.
     """
-    path = Path(path)
-    directory = path.parent if str(path.parent) else Path(".")
-    if not directory.is_dir():
-        raise InvalidInputError(f"cannot write '{path}': directory '{directory}' does not exist")
-    if path.is_dir():
-        raise InvalidInputError(f"cannot write '{path}': it is a directory")
+    path = check_output_path(path)
+    directory = path.parent
     tmp = directory / f".{path.name}.{secrets.token_hex(6)}.tmp"
     try:
         os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
@@ -81,6 +111,8 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     try:
         yield tmp
         os.replace(tmp, path)
+    except OSError as exc:  # a full disk, a file system gone read-only: one line, no traceback
+        raise InvalidInputError(f"cannot write '{path}': {exc.strerror or exc}") from None
     finally:
         if tmp.exists():
             tmp.unlink()

@@ -10,21 +10,39 @@ import argparse
 import json
 import sys
 
+from planner._files import check_output_path
 from planner.cli.args import problem_from_args
 from planner.exceptions import InvalidInputError
 
 EXIT_OK, EXIT_FAILED, EXIT_USAGE = 0, 1, 2
 
 
+def check_outputs(args: argparse.Namespace, *options: str) -> None:
+    """Refuse, before any work, an output path (--out, --html, ...) no file can be written to.
+
+    Also two options naming the same file, which would overwrite each other.
+    """
+    seen: dict[str, str] = {}
+    for option in options:
+        value = getattr(args, option.replace("-", "_"), None)
+        if value is None:
+            continue
+        path = check_output_path(value, f"--{option}", probe=True)
+        key = str(path.resolve())
+        if key in seen:
+            raise InvalidInputError(f"--{seen[key]} and --{option} both name '{value}'; give two files")
+        seen[key] = option
+
+
 def _report(command: str, result, accepted: bool, args: argparse.Namespace, save, summary) -> None:
     """Save (if accepted), print JSON or the human summary, and say on stderr when it failed."""
-    if args.out and accepted:
+    if args.out is not None and accepted:
         save(args.out)
     if args.json:
         print(json.dumps(summary()))
     else:
         print(result.summary())
-        if args.out:
+        if args.out is not None:
             print(f"wrote {args.out}" if accepted else f"not written: {args.out} (plan {result.status})")
     if not result.success:
         print(f"fourier-plan: {command} {result.status}: {result.message}", file=sys.stderr)
@@ -35,15 +53,16 @@ def cmd_plan(args: argparse.Namespace) -> int:
     from planner.cli.search import scheduler_client, search_options
     from planner.solvers.dispatch import solve
 
+    check_outputs(args, "out", "html", "save-problem")  # every output fails before the solve
     search = search_options(args)
     problem = problem_from_args(args)
-    if args.html or args.replay:  # bad viewing options fail before the solve, not after
+    if args.html is not None or args.replay:  # bad viewing options fail before the solve, not after
         from planner.viz import check_html_path, check_replay_options
 
         check_replay_options(args.speed, None)
-        if args.html:
+        if args.html is not None:
             check_html_path(args.html)
-    if args.save_problem:
+    if args.save_problem is not None:
         problem.save(args.save_problem)  # before solving: a failing case can be replayed
     with scheduler_client(args.scheduler) as client:
         if client is not None:
@@ -51,7 +70,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         result = solve(problem, method=args.method, maxiter=args.maxiter, resample=args.resample, **search)
     accepted = result.success or args.accept_unconverged
     _report("plan", result, accepted, args, save=result.save, summary=result.summary_dict)
-    if args.html or args.replay:
+    if args.html is not None or args.replay:
         _show_plan(result, args, accepted)
     return EXIT_OK if accepted else EXIT_FAILED
 
@@ -62,7 +81,7 @@ def _show_plan(result, args: argparse.Namespace, accepted: bool) -> None:
     if not accepted:
         print(f"not shown: plan {result.status} (use --accept-unconverged to look at it)", file=out)
         return
-    if args.html:
+    if args.html is not None:
         from planner.viz import write_html
 
         write_html(result, args.html)
@@ -76,10 +95,13 @@ def _show_plan(result, args: argparse.Namespace, accepted: bool) -> None:
 def cmd_replay(args: argparse.Namespace) -> int:
     """Replay a trajectory file in the browser, or write it as one HTML file."""
     from planner.model.result import Result
-    from planner.viz import replay, write_html
+    from planner.viz import check_html_path, replay, write_html
 
+    check_outputs(args, "html")  # before reading: a bad path fails first
+    if args.html is not None:
+        check_html_path(args.html)
     result = Result.load(args.trajectory)
-    if args.html:
+    if args.html is not None:
         write_html(result, args.html, robot=args.robot, fps=args.fps)
         print(f"wrote {args.html}")
         return EXIT_OK
@@ -89,8 +111,10 @@ def cmd_replay(args: argparse.Namespace) -> int:
 
 def cmd_plot(args: argparse.Namespace) -> int:
     """Draw trajectory files into one figure file."""
-    from planner.viz.plot import plot_files
+    from planner.viz.plot import output_format, plot_files
 
+    check_outputs(args, "out")
+    output_format(args.out)
     path = plot_files(
         args.trajectories,
         args.out,
@@ -111,6 +135,7 @@ def cmd_mismatch(args: argparse.Namespace) -> int:
     from planner.dynamics.simplified import EFFECTS, parse_neglect
     from planner.solvers.mismatch import MismatchCost, solve_mismatch
 
+    check_outputs(args, "out")
     neglect = parse_neglect(args.neglect)
     if not neglect:
         raise InvalidInputError(f"--neglect needs at least one effect; allowed: {', '.join(EFFECTS)}")

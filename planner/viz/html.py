@@ -14,7 +14,7 @@ import numpy as np
 import pinocchio as pin
 
 from planner._checks import whole
-from planner._files import write_text_atomic
+from planner._files import check_output_path, write_text_atomic
 from planner.exceptions import InvalidInputError
 from planner.viz.scene import Scene, display_at, import_meshcat, load_scene, scene_of
 
@@ -109,10 +109,7 @@ def write_html(
 
 def check_html_path(path: str | Path) -> Path:
     """``path`` if it can take the HTML file (.html/.htm in an existing folder), else raise."""
-    path = Path(path)
+    path = check_output_path(path, "HTML output")
     if path.suffix.lower() not in HTML_SUFFIXES:
         raise InvalidInputError(f"HTML output '{path}' must end in {' or '.join(HTML_SUFFIXES)}")
-    directory = path.parent if str(path.parent) else Path(".")
-    if not directory.is_dir():
-        raise InvalidInputError(f"cannot write '{path}': directory '{directory}' does not exist")
     return path

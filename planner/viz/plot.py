@@ -24,7 +24,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from planner._files import atomic_path
+from planner._files import atomic_path, check_output_path
 from planner.exceptions import InvalidInputError
 from planner.model.result import Result
 from planner.viz.history import HISTORY_QUANTITIES, draw_history
@@ -137,6 +137,7 @@ def plot_files(
     dpi: int = DPI,
 ) -> Path:
     """Plot trajectory files into one figure file (what ``fourier-plan plot`` does)."""
+    check_output_path(out, "figure file")
     output_format(out)
     _check_kind(kind, units)
     results = [Result.load(p) for p in paths]
