@@ -7,6 +7,7 @@ offending value (``what``) and what is allowed, in the quantity's unit where it 
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 
 import numpy as np
@@ -160,3 +161,36 @@ def point(value: object, what: str, size: int = 3) -> np.ndarray:
     if arr.size != size or not np.all(np.isfinite(arr)):
         raise InvalidInputError(f"{what} must be {size} finite numbers, got {np.ravel(value).tolist()}")
     return arr
+
+
+def within(arr: np.ndarray, bound: float, what: str, joints: tuple[str, ...], unit: str) -> np.ndarray:
+    """``arr`` (n,) if every |value| <= ``bound`` [unit], else InvalidInputError naming the joint."""
+    bad = np.flatnonzero(~(np.abs(arr) <= bound))
+    if bad.size:
+        i = int(bad[0])
+        raise InvalidInputError(
+            f"{what}[{i}] = {arr[i]:.6g} {unit} for joint '{joints[i]}' is too large: "
+            f"give values within +-{bound:g} {unit}"
+        )
+    return arr
+
+
+MEMORY_CAP_BYTES = 16 * 2**30  # the limit where the machine's physical memory is unknown
+
+
+def physical_memory_bytes() -> int:
+    """The machine's physical memory [bytes] (os.sysconf), or MEMORY_CAP_BYTES if unknown."""
+    try:
+        return int(os.sysconf("SC_PAGE_SIZE")) * int(os.sysconf("SC_PHYS_PAGES"))
+    except (AttributeError, ValueError, OSError):
+        return MEMORY_CAP_BYTES
+
+
+def fits_in_memory(estimate_bytes: int, what: str, advice: str) -> None:
+    """InvalidInputError if ``what`` would need more than the machine's memory (one line with both)."""
+    limit = physical_memory_bytes()
+    if estimate_bytes > limit:
+        raise InvalidInputError(
+            f"{what} would need about {estimate_bytes / 1e9:.3g} GB of memory; "
+            f"this machine has {limit / 1e9:.3g} GB: {advice}"
+        )

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from planner._checks import is_whole, non_negative, real, seconds, whole
+from planner._checks import fits_in_memory, is_whole, non_negative, real, seconds, whole, within
 from planner._checks import limits as _limits
 from planner._checks import vector as _vector
 from planner._files import read_json, to_json, write_json_atomic
@@ -35,6 +35,9 @@ DEFAULT_CLEARANCE_M = 0.02
 PROBLEM_FORMAT = "fourier-planner problem"
 VERSION = 1
 LIMIT_FIELDS = ("torque_limits", "velocity_limits", "accel_limits", "jerk_limits")
+MAX_JOINT_VALUE = 1e6  # |boundary values| beyond this [rad, m, rad/s, ...] are refused: no robot moves so
+DURATION_RANGE_S = (1e-6, 1e6)  # a motion's duration tf - t0 [s] must lie within this range
+JACOBIAN_COPIES = 5  # q, qd, qdd, qddd and tau each have a (grid x n x nx) Jacobian
 
 
 @dataclass
@@ -229,7 +232,12 @@ class Problem:
                     f"tf_range must be a pair (lo, hi) of durations [s], got {self.tf_range!r}"
                 ) from None
             lo = seconds(lo, "tf_range lower bound")
-            hi = float(hi)
+            try:
+                hi = float(hi)
+            except (TypeError, ValueError):
+                raise InvalidInputError(
+                    f"tf_range upper bound must be a number of seconds (inf: none), got {hi!r}"
+                ) from None
             if np.isnan(hi) or hi < lo:
                 raise InvalidInputError(f"tf_range upper bound must be >= lower bound {lo}, got {hi}")
             if not np.isfinite(hi) and self.tf is None:
@@ -243,6 +251,7 @@ class Problem:
             self.tf = 1.0 if self.tf is None else seconds(self.tf, "tf")
         if self.tf <= self.t0 or (self.tf_range is not None and self.tf_range[0] <= self.t0):
             raise InvalidInputError(f"final time must be later than t0 = {self.t0} s, got tf = {self.tf}")
+        self._validate_scale()
         if self.weights is None:
             self.weights = np.ones(n)
         else:
@@ -259,6 +268,35 @@ class Problem:
         self._validate_goal()
         self._validate_geometry()
         self._validated = True
+
+    def nlp_bytes(self) -> int:
+        """A lower estimate of the memory [bytes] the NLP needs: Jacobians on the dense check grid.
+
+        JACOBIAN_COPIES arrays of (dense grid points x n x nx) doubles, nx = n (3 + 2K) + 1
+        decision variables at most.
+        """
+        dense = (self.samples - 1) * self.check_factor + 1
+        nx = self.n * (3 + 2 * self.terms) + 1
+        return 8 * JACOBIAN_COPIES * dense * self.n * nx
+
+    def _validate_scale(self) -> None:
+        """Boundary values within +-MAX_JOINT_VALUE, a duration in DURATION_RANGE_S, the NLP in memory."""
+        joints, top = self.robot.joints, MAX_JOINT_VALUE
+        for what, unit in (("q0", "rad"), ("qf", "rad"), ("qd0", "rad/s"), ("qdf", "rad/s")):
+            if getattr(self, what) is not None:
+                within(getattr(self, what), top, what, joints, unit)
+        for what in ("qdd0", "qddf"):
+            if getattr(self, what) is not None:
+                within(getattr(self, what), top, what, joints, "rad/s^2")
+        lo, hi = DURATION_RANGE_S
+        for what, end in (("tf", self.tf), ("tf_range lower bound", (self.tf_range or (self.tf,))[0])):
+            if not lo <= end - self.t0 <= hi:
+                raise InvalidInputError(
+                    f"{what} = {end:g} s gives a motion of {end - self.t0:g} s; "
+                    f"durations tf - t0 must lie within [{lo:g}, {hi:g}] s"
+                )
+        size = f"{self.terms} terms x {self.samples} samples x check_factor {self.check_factor}"
+        fits_in_memory(self.nlp_bytes(), f"{size} x {self.n} joints", "use fewer terms or samples")
 
     def _validate_limits(self) -> None:
         robot, n, joints = self.robot, self.robot.n, self.robot.joints
@@ -301,7 +339,9 @@ class Problem:
                 raise InvalidInputError(
                     "posture needs an end-effector goal (the final configuration is fixed by qf)"
                 )
-            self.posture = _vector(self.posture, n, "posture", joints)
+            self.posture = within(
+                _vector(self.posture, n, "posture", joints), MAX_JOINT_VALUE, "posture", joints, "rad"
+            )
         self.posture_weight = non_negative(self.posture_weight, "posture_weight")
         vias = tuple(self.via_points or ())
         for k, via in enumerate(vias):
@@ -315,7 +355,13 @@ class Problem:
                     f"and tf = {self.tf:g} s"
                 )
             if via.q is not None:
-                q = _vector(via.q, n, f"via_points[{k}].q", joints)
+                q = within(
+                    _vector(via.q, n, f"via_points[{k}].q", joints),
+                    MAX_JOINT_VALUE,
+                    f"via_points[{k}].q",
+                    joints,
+                    "rad",
+                )
                 if self.position_limits:
                     self.robot.check_within_limits(q, f"via_points[{k}].q")
             else:
