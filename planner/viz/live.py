@@ -15,6 +15,7 @@ import time
 from typing import TYPE_CHECKING, TextIO
 
 from planner._checks import real, whole
+from planner.viz import server
 from planner.viz.html import DEFAULT_FPS, check_fps
 from planner.viz.scene import display_at, import_meshcat, load_scene, scene_of
 
@@ -66,15 +67,23 @@ def replay(
         fps: display updates per second of wall-clock time.
         stream: where the viewer's URL is printed (default stdout).
 
-    Returns the number of poses sent. The server process is stopped on every exit path.
+    Returns the number of poses sent. The server process is stopped on every exit path,
+    and ends by itself if this process is killed (:mod:`planner.viz.server`).
     """
     meshcat = import_meshcat()
     speed = check_replay_options(speed, loops)
     fps = check_fps(fps)
     scene = scene_of(result, robot)
     stream = sys.stdout if stream is None else stream
-    with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its own banner
-        vis = meshcat.Visualizer()
+    proc, zmq_url, _ = server.start()  # a server that ends with this process, even a killed one
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):  # meshcat prints its own banner
+            vis = meshcat.Visualizer(zmq_url=zmq_url)
+    except BaseException:
+        proc.kill()
+        proc.wait()
+        raise
+    vis.window.server_proc = proc  # what _stop_server ends
     main = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _raise_interrupt) if main else None
     sent = 0
