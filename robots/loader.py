@@ -111,6 +111,8 @@ def _load_urdf(
     package_dirs: list[str] | None,
     reference: np.ndarray | None,
 ) -> Robot:
+    if path.is_dir():
+        raise RobotLoadError(f"URDF file '{path}' is a directory; give {_describe_allowed()}")
     if not path.is_file():
         raise RobotLoadError(f"URDF file '{path}' does not exist; give {_describe_allowed()}")
     model = quietly(path, lambda: pin.buildModelFromUrdf(str(path)))

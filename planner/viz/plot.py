@@ -24,6 +24,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from planner._checks import whole
 from planner._files import atomic_path, check_output_path
 from planner.exceptions import InvalidInputError
 from planner.model.result import Result
@@ -54,6 +55,7 @@ KINDS = ("history", "position", "velocity", "torque", "effort", "strobe", "all")
 FORMATS = ("png", "pdf", "svg")
 UNITS = ("deg", "rad")
 DPI = 110
+DPI_RANGE = (10, 1200)  # PNG resolutions [dots per inch] allowed: beyond 1200 a figure needs gigabytes
 
 
 def _check_kind(kind: str, units: str) -> None:
@@ -119,6 +121,8 @@ def save_figure(fig: Figure, path: str | Path, dpi: int = DPI) -> Path:
     import matplotlib
 
     fmt = output_format(path)
+    lo, hi = DPI_RANGE
+    dpi = whole(dpi, "dpi", lo, maximum=hi, detail=f" of dots per inch in {lo}..{hi}")
     metadata = {"pdf": {"CreationDate": None}, "svg": {"Date": None}}.get(fmt)
     # a fixed salt makes the SVG's clip-path ids, otherwise random, the same on every run
     with atomic_path(path) as tmp, matplotlib.rc_context({"svg.hashsalt": "fourier-planner"}):
@@ -139,6 +143,13 @@ def plot_files(
     """Plot trajectory files into one figure file (what ``fourier-plan plot`` does)."""
     check_output_path(out, "figure file")
     output_format(out)
+    whole(
+        dpi,
+        "dpi",
+        DPI_RANGE[0],
+        maximum=DPI_RANGE[1],
+        detail=f" of dots per inch in {DPI_RANGE[0]}..{DPI_RANGE[1]}",
+    )
     _check_kind(kind, units)
     results = [Result.load(p) for p in paths]
     labels = list(labels) if labels is not None else [Path(p).stem for p in paths]
