@@ -98,17 +98,18 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     """A fresh temporary file next to ``path``, renamed onto ``path`` if the block succeeds.
 
     For writers that want a file name (matplotlib's savefig, text writers): the target
-    is never half-written, and on error the temporary file is removed. The file is
+    is never half-written, and on an error or an interrupt (Ctrl-C; SIGTERM while the CLI,
+    which turns it into an exception, runs) the temporary file is removed. The file is
     created with the usual umask permissions, like ``open(path, "w")`` would.
     """
     path = check_output_path(path)
     directory = path.parent
     tmp = directory / f".{path.name}.{secrets.token_hex(6)}.tmp"
-    try:
-        os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
-    except OSError as exc:
-        raise InvalidInputError(f"cannot write '{path}': {exc.strerror}") from None
-    try:
+    try:  # created inside the try: a signal right after creation still removes it
+        try:
+            os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+        except OSError as exc:
+            raise InvalidInputError(f"cannot write '{path}': {exc.strerror}") from None
         yield tmp
         os.replace(tmp, path)
     except OSError as exc:  # a full disk, a file system gone read-only: one line, no traceback
