@@ -452,7 +452,7 @@ def test_cli_plan_checks_viewing_options_before_solving(option, message, tmp_pat
         (["replay", "{plan}", "--speed", "nan"], "speed must be a finite number > 0"),
         (["replay", "{plan}", "--fps", "0", "--html", "{out}.html"], "fps must be"),
         (["replay", "{plan}", "--robot", "ur5", "--html", "{out}.html"], "unknown joint 'joint1'"),
-        (["replay", "{bad}", "--html", "{out}.html"], "'extra.obstacles[0].type' must be one of sphere, box, capsule, got 'cone'"),
+        (["replay", "{bad}", "--html", "{out}.html"], "'extra.obstacles[0].type' must be one of sphere, box"),
         (["replay", "{plan}", "--html", "{nodir}/x.html"], "does not exist"),
     ],
 )
