@@ -213,7 +213,7 @@ class Document:
         arr = np.array(flat, dtype=float).reshape(np.shape(_nulls(value)))
         bad = ~np.isfinite(arr.reshape(-1)) & ~nulls
         if bad.any():
-            raise self.error(key, allowed, f"{arr.reshape(-1)[bad][0]!r}")
+            raise self.error(key, allowed, repr(float(arr.reshape(-1)[bad][0])))
         return arr
 
     def numbers(self, key: str, null: float | None = None, default: object = _MISSING) -> dict[str, float]:

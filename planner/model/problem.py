@@ -165,8 +165,9 @@ class Problem:
         import robots
 
         checked = Document.of(doc, PROBLEM_WHAT, path, PROBLEM_FORMAT, VERSION)  # type: ignore[arg-type]
+        spec = read_robot(checked)
         try:
-            robot = robots.load(**read_robot(checked))
+            robot = robots.load(**spec)
         except InvalidInputError as exc:
             raise type(exc)(f"{PROBLEM_WHAT} '{path}': {exc}") from None
         fields = read_problem(checked, robot.joints)
