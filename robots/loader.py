@@ -83,7 +83,7 @@ def load(
             joints,
             _checked(wrapper.model, ref),
             text,
-            mimic_joints(Path(found.df_path)),
+            mimic_joints(Path(found.df_path)) if getattr(found, "df_path", None) else {},
         )
     raise RobotLoadError(f"unknown robot '{text}': give {_describe_allowed()}")
 

@@ -29,7 +29,11 @@ def captured_stderr() -> Iterator[list[str]]:
     """Collect the lines C/C++ code writes to file descriptor 2 while the block runs."""
     lines: list[str] = []
     sys.stderr.flush()
-    saved = os.dup(2)
+    try:
+        saved = os.dup(2)
+    except OSError:  # no stderr at all (a daemon): nothing to keep off the terminal
+        yield lines
+        return
     with tempfile.TemporaryFile() as tmp:
         os.dup2(tmp.fileno(), 2)
         try:

@@ -104,7 +104,8 @@ def solve(
     start = time.perf_counter()
     guess = nlp.initial_guess() if x0 is None else np.asarray(x0, dtype=float)
     if guess.shape != (nlp.nx,) or not np.all(np.isfinite(guess)):
-        raise InvalidInputError(f"x0 must be {nlp.nx} finite numbers, got shape {guess.shape}")
+        got = f"shape {guess.shape}" if guess.shape != (nlp.nx,) else "non-finite values"
+        raise InvalidInputError(f"x0 must be {nlp.nx} finite numbers, got {got}")
     initial = nlp.evaluate(guess)
     initial_cost = sum(c.value(nlp, initial) for c in costs)
     scale = 1.0 / initial_cost if initial_cost > 1e-12 else 1.0

@@ -135,7 +135,8 @@ def solve_mismatch(
     nlp = objective.nlp
     guess = nlp.initial_guess() if x0 is None else np.asarray(x0, dtype=float)
     if guess.shape != (nlp.nx,) or not np.all(np.isfinite(guess)):
-        raise InvalidInputError(f"x0 must be {nlp.nx} finite numbers, got shape {guess.shape}")
+        got = f"shape {guess.shape}" if guess.shape != (nlp.nx,) else "non-finite values"
+        raise InvalidInputError(f"x0 must be {nlp.nx} finite numbers, got {got}")
     target = (problem.tf - problem.t0) * tracking_tol**2
     residuals = objective.residuals if gradient == "sensitivity" else objective.plain_residuals
     jacobian = objective.jacobian if gradient == "sensitivity" else objective.finite_difference_jacobian
