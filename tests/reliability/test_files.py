@@ -92,6 +92,10 @@ TRAJECTORY_CASES = {
         _set("margins", value={"torque_limits": "big"}),
         ": 'margins.torque_limits' must be a finite number or null, got 'big'",
     ),
+    "starts row": (
+        _set("starts", value=[{"index": 0, "status": "success"}]),
+        " lacks 'starts[0].cost' (a finite number or null)",
+    ),
     "extra obstacle number": (
         _set("extra", "obstacles", 1, value=3),
         ": 'extra.obstacles[1]' must be a JSON object, got 3",
