@@ -145,7 +145,8 @@ def _solve(problem: Problem, options: Options, x0, start: float) -> Result:
         if points.size:  # the previous plan's certification points: no need to find them again
             nlp = nlp.with_extra_points(points)
     if guess.shape != (nlp.nx,) or not np.all(np.isfinite(guess)):
-        raise InvalidInputError(f"x0 must be {nlp.nx} finite numbers, got shape {guess.shape}")
+        got = f"shape {guess.shape}" if guess.shape != (nlp.nx,) else "non-finite values"
+        raise InvalidInputError(f"x0 must be {nlp.nx} finite numbers, got {got}")
     initial = nlp.evaluate(guess)
     initial_cost = sum(c.value(nlp, initial) for c in costs)
     scale = 1.0 / initial_cost if initial_cost > 1e-12 else 1.0
