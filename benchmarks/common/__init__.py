@@ -1,0 +1,1 @@
+"""Shared pieces of the benchmarks: the one evaluator every solver's result goes through, cases."""
