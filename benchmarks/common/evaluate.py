@@ -4,7 +4,9 @@ Whatever produced a trajectory (our Fourier planner, a collocation NLP, a shooti
 solver's torques simulated forward), it is judged here on the same fine grid:
 
 - effort J = int sum_i w_i tau_i^2 dt [N^2 m^2 s] by composite Simpson's rule over
-  ``points`` (odd, default 2001) instants, tau from Pinocchio's RNEA at (q, qd, qdd);
+  ``points`` (odd, default 2001) instants, tau from Pinocchio's RNEA at (q, qd, qdd),
+  and the objective J + a int sum_i qdd_i^2 dt where a case has an acceleration
+  weight a (a regulariser, as ``Problem(accel_weight=a)``);
 - final-state error |q(tf) - qf|_inf [rad] and |qd(tf) - qdf|_inf [rad/s];
 - worst violation of the position, velocity and torque limits over the same grid,
   in the limit's unit and as a fraction of the limit.
@@ -43,6 +45,7 @@ class Case:
     velocity_limit: np.ndarray
     torque_limit: np.ndarray
     t0: float = 0.0
+    accel_weight: float = 0.0  # regulariser a int sum_i qdd_i^2 dt added to the objective
     qd0: np.ndarray = field(default=None)  # type: ignore[assignment]
     qdf: np.ndarray = field(default=None)  # type: ignore[assignment]
 
@@ -82,6 +85,7 @@ class Case:
             upper=np.asarray(upper, float),
             velocity_limit=np.asarray(problem.velocity_limits, float),
             torque_limit=np.asarray(problem.torque_limits, float),
+            accel_weight=float(problem.accel_weight),
         )
 
 
@@ -89,7 +93,8 @@ class Case:
 class Evaluation:
     """The shared judgement of one trajectory (see the module docstring for units)."""
 
-    cost: float
+    cost: float  # effort
+    objective: float  # effort + accel_weight int |qdd|^2: what the solvers minimise
     final_q_error: float
     final_qd_error: float
     start_q_error: float
@@ -170,6 +175,7 @@ def evaluate_samples(
     worst = max(relative, key=relative.get)
     return Evaluation(
         cost=cost,
+        objective=cost + case.accel_weight * simpson((qdd**2).sum(axis=1), t),
         final_q_error=float(np.abs(q[-1] - case.qf).max()),
         final_qd_error=float(np.abs(qd[-1] - case.qdf).max()),
         start_q_error=float(np.abs(q[0] - case.q0).max()),

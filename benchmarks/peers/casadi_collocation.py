@@ -4,7 +4,8 @@ The transcription a user would write with CasADi for this problem: states
 (q, qd) and the acceleration u = qdd as the control, on ``intervals`` intervals with
 knots and midpoints (2 N + 1 points); torques tau = RNEA(q, qd, u) at every point
 (:mod:`benchmarks.peers.casadi_rnea`, since the PyPI wheel has no pinocchio.casadi);
-cost sum_k h/6 (L_k + 4 L_k+1/2 + L_k+1), L = sum_i w_i tau_i^2 (Simpson, like ours).
+cost sum_k h/6 (L_k + 4 L_k+1/2 + L_k+1), L = sum_i w_i tau_i^2 (+ a sum_i u_i^2 when the
+case has an acceleration weight a; Simpson, like ours).
 Hermite-Simpson defects (separated form) tie the points; with u as the control they
 are linear. Boundary: q, qd fixed at both ends, boundary accelerations free. Limits:
 positions and velocities as variable bounds, torques as constraints, all at the
@@ -66,7 +67,8 @@ class Collocation:
         simpson[1::2] += 4.0
         simpson *= self.h / 6.0
         weighted = ca.DM(case.weights).T @ (tau**2)  # (1, P)
-        self._scale = 1.0
+        if case.accel_weight > 0:  # optional regulariser a int sum_i qdd_i^2 dt
+            weighted = weighted + case.accel_weight * ca.sum1(U**2)
         objective = weighted @ ca.DM(simpson)
         a, m, b = slice(0, -1, 2), slice(1, None, 2), slice(2, None, 2)
         h = self.h

@@ -1,0 +1,433 @@
+"""Our planner against what a user would pick instead: CasADi/IPOPT collocation and Crocoddyl FDDP.
+
+Run from the repository root (``make bench`` builds the Crocoddyl venv first):
+
+    PYTHONPATH=. OPENBLAS_NUM_THREADS=1 python benchmarks/bench_peers.py [--quick]
+
+Cases: the paper's Example 1 (two-link, unconstrained, tf = 1 s), the README's ur5
+problem and a panda problem (URDF limits), planar chains of 2-32 unit links. Solvers:
+every method of ``planner.METHODS`` ("ours"; Nelder-Mead on Example 1 only, methods
+other than the default stopped after ``--time-limit`` s), CasADi + IPOPT Hermite-Simpson
+collocation from the cubic guess and warm-started from our plan, Crocoddyl FDDP /
+BoxFDDP (in benchmarks/.venv-peers, see benchmarks/peers/crocoddyl_fddp.py).
+
+Every trajectory is judged by ONE evaluator (benchmarks/common/evaluate.py): effort
+by RNEA on a 2001-point Simpson grid, final-state error, worst limit violation on that
+grid. Times: one warm-up, then the median of up to ``--repeats`` runs (fewer once the
+timed runs add up to ``--budget`` s; the "runs" column says how many), all in this
+one run so that the ratios are comparable on a noisy machine. "ratio" is a solver's
+time over our default method's. Ours is timed as the whole ``solve`` call (building
+its NLP included); the peers' times are their solver calls only, their build times
+are listed apart; a warm-started solve needs our plan first. Prints a table, writes
+benchmarks/results/peers.json (peers_quick.json with --quick) and, for a full run,
+benchmarks/results/peers_scaling.png (time vs joints of the chains, log-log, with
+fitted exponents).
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import inspect
+import json
+import os
+import platform
+import signal
+import statistics
+import sys
+import time
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+if __package__ in (None, ""):  # run as a script: make the repository root importable
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import robots
+from benchmarks.common.chain import chain_path
+from benchmarks.common.evaluate import DEFAULT_POINTS, Case, evaluate
+from planner import METHODS, Problem, Trajectory, solve
+
+RESULTS = Path(__file__).parent / "results"
+NELDER_MEAD_LIMIT_S = 120.0
+CHAINS = (2, 4, 8, 16, 32)
+QUICK_CHAINS = (2, 4)
+UR5_MOTION = ([0.0, -1.2, 1.0, -1.4, -1.5, 0.0], [0.6, -1.0, 0.8, -1.2, -1.3, 0.3])  # README
+PANDA_MOTION = ([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785], [0.5, -0.3, -0.3, -1.8, 0.3, 1.9, 0.3])
+CHAIN_BEND_RAD = 2.0  # a chain of n joints: each from 0 to 2/n rad in 2 s
+CHAIN_ACCEL = 0.01  # chains' acceleration weight: 0.01 trace(M(q0)^2) / n, see chain_problem
+
+
+def default_method() -> str:
+    """``solve``'s default method: what a user gets without choosing."""
+    return inspect.signature(solve).parameters["method"].default
+
+
+def cases(quick: bool) -> list[tuple[str, Problem]]:
+    """(name, Problem) of every case, fixed final time and joint-space goals."""
+    two_link = robots.load("two-link")
+    # The paper's Example 1, unconstrained case (planner/paper.py): (0, 30) -> (120, 60) deg, tf 1 s, K 2.
+    out = [("example1", Problem(two_link, np.deg2rad([0.0, 30.0]), np.deg2rad([120.0, 60.0]), tf=1.0, terms=2))]
+    if not quick:
+        out.append(("ur5", Problem(robots.load("ur5"), *UR5_MOTION, tf=2.0, terms=2)))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            panda = robots.load("panda")
+        out.append(("panda", Problem(panda, *PANDA_MOTION, tf=2.0, terms=2)))
+    out += [(f"chain{n}", chain_problem(n)) for n in (QUICK_CHAINS if quick else CHAINS)]
+    return out
+
+
+def chain_problem(n: int) -> Problem:
+    """Planar chain of n unit links bending by 2/n rad per joint in 2 s, effort + a small regulariser.
+
+    Effort alone is ill-posed on a long chain without gravity: its light outer links
+    can turn the heavy inner ones at almost no torque by cyclic shape changes (the
+    falling cat), so every solver lands in another of many far-apart local minima
+    (on 8 links: cubic 7.6e4, ours 3.2e3, IPOPT 2.6e4 or 1.0e4, Crocoddyl 1.1e3 with
+    29 rad/s left at tf). An acceleration weight a = 0.01 trace(M(q0)^2) / n, the
+    same for every solver, makes it well posed (same minimum, 0.1 % apart) while the
+    effort still halves from the cubic's.
+    """
+    import pinocchio as pin
+
+    robot = robots.load(str(chain_path(n)))
+    M = pin.crba(robot.model, robot.model.createData(), np.zeros(n))
+    weight = CHAIN_ACCEL * float(np.trace(M @ M)) / n
+    return Problem(
+        robot, np.zeros(n), np.full(n, CHAIN_BEND_RAD / n), tf=2.0, terms=2, accel_weight=weight
+    )
+
+
+class TimeLimitError(Exception):
+    """A solve ran past its time limit."""
+
+
+@contextlib.contextmanager
+def time_limit(seconds: float | None):
+    """Raise TimeLimitError in this (main) thread after ``seconds`` of wall time (None: no limit)."""
+    if not seconds:
+        yield
+        return
+
+    def handler(signum, frame):
+        raise TimeLimitError
+
+    previous = signal.signal(signal.SIGALRM, handler)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def timed(run: Callable[[], object], repeats: int, budget_s: float, limit_s: float | None = None):
+    """(result, median time [s], times, warm-up time): one warm-up (within ``limit_s``), then up to
+    ``repeats`` timed runs until they add up to ``budget_s``. A warm-up longer than the budget
+    is the only measurement (times empty): start-up costs are nothing beside it.
+    """
+    start = time.perf_counter()
+    with time_limit(limit_s):
+        result = run()
+    warmup = time.perf_counter() - start
+    times: list[float] = []
+    while len(times) < repeats and warmup <= budget_s:
+        start = time.perf_counter()
+        result = run()
+        times.append(time.perf_counter() - start)
+        if sum(times) > budget_s:
+            break
+    return result, statistics.median(times) if times else warmup, times, warmup
+
+
+def row(case: str, solver: str, ev=None, **kw) -> dict:
+    out = {"case": case, "solver": solver, **kw}
+    if ev is not None:
+        out.update(
+            cost=ev.cost,
+            objective=ev.objective,
+            final_error=ev.final_error,
+            final_q_error=ev.final_q_error,
+            final_qd_error=ev.final_qd_error,
+            worst_violation=ev.worst_relative,
+            worst_kind=ev.worst_kind,
+            violation=ev.violation,
+            relative_violation=ev.relative_violation,
+        )
+    return out
+
+
+def run_ours(name: str, problem: Problem, case: Case, args) -> tuple[list[dict], object]:
+    rows, default, default_result = [], default_method(), None
+    for method in (default, *[m for m in METHODS if m != default]):
+        if method == "nelder-mead" and name != "example1":
+            continue
+        limit = None if method == default else args.time_limit
+        if method == "nelder-mead":
+            limit = max(limit, NELDER_MEAD_LIMIT_S)  # the paper's simplex: seconds, not milliseconds
+        try:
+            res, median, times, warmup = timed(
+                lambda m=method: solve(problem, method=m), args.repeats, args.budget, limit
+            )
+        except TimeLimitError:
+            rows.append(row(name, f"ours:{method}", status=f"timeout > {limit:g} s"))
+            print_row(rows[-1])
+            continue
+        if method == default:
+            default_result = res
+        rows.append(
+            row(
+                name,
+                f"ours:{method}",
+                evaluate(case, res.trajectory, args.points),
+                own_cost=res.cost,
+                status=res.status,
+                iterations=res.nit,
+                time_s=median,
+                times_s=times,
+                warmup_s=warmup,
+                runs=len(times),
+                build_s=None,
+                default=method == default,
+            )
+        )
+        print_row(rows[-1])
+    return rows, default_result
+
+
+def run_casadi(name: str, case: Case, ours, args) -> list[dict]:
+    from benchmarks.peers.casadi_collocation import Collocation
+
+    col = Collocation(case, intervals=args.intervals)
+    cubic = Trajectory.cubic(case.t0, case.tf, case.q0, case.qf, case.qd0, case.qdf, 0)
+    rows = []
+    starts = [("casadi-ipopt", cubic)]
+    if ours is not None:
+        starts.append(("casadi-ipopt:warm", ours.trajectory))
+    for solver, start in starts:
+        x0 = col.guess(start)
+        res, median, times, warmup = timed(lambda x0=x0: col.solve(x0), args.repeats, args.budget)
+        rows.append(
+            row(
+                name,
+                solver,
+                evaluate(case, col.trajectory(res), args.points),
+                own_cost=res.objective,
+                status=res.status,
+                iterations=res.iterations,
+                time_s=median,
+                times_s=times,
+                warmup_s=warmup,
+                runs=len(times),
+                build_s=col.build_time_s,
+                variables=col.nx,
+                constraints=col.ng,
+                intervals=args.intervals,
+            )
+        )
+        print_row(rows[-1])
+    return rows
+
+
+def run_crocoddyl(name: str, case: Case, args) -> list[dict]:
+    from benchmarks.peers import crocoddyl_client as croc
+
+    if croc.peers_python() is None:
+        rows = [row(name, "crocoddyl", status="skipped: no benchmarks/.venv-peers (make bench builds it)")]
+        print_row(rows[0])
+        return rows
+    cubic = Trajectory.cubic(case.t0, case.tf, case.q0, case.qf, case.qd0, case.qdf, 0)
+    payload = croc.make_input(
+        case, cubic, intervals=args.intervals, repeats=args.repeats, budget_s=args.budget
+    )
+    answer = croc.run(payload)
+    gravity = answer["gravity_check"]
+    ev, consistency = croc.evaluate_answer(case, answer, args.points)
+    ok = gravity["max_abs_vs_aba_with_gravity"] < 1e-8 and answer["model_check_max_abs_tau"] < 1e-8
+    status = ("converged" if answer["converged"] else "not converged") if ok else "INVALID: dynamics differ"
+    out = row(
+        name,
+        "crocoddyl",
+        ev,
+        own_cost=2.0 * answer["cost"],  # Crocoddyl's 1/2-weighted costs, terminal and barrier included
+        own_final_error=croc.own_final_error(case, answer),
+        status=status,
+        iterations=answer["iterations"],
+        time_s=answer["solve_time_s"],
+        times_s=answer["solve_times_s"],
+        warmup_s=answer["warmup_time_s"],
+        runs=len(answer["solve_times_s"]),
+        build_s=answer["build_time_s"],
+        solver_kind=answer["solver"],
+        integrator=answer["integrator"],
+        intervals=args.intervals,
+        gravity_check=gravity,
+        model_check_max_abs_tau=answer["model_check_max_abs_tau"],
+        simulation_rnea_vs_applied_torque=consistency,
+        versions=answer["versions"],
+    )
+    print_row(out)
+    return [out]
+
+
+def print_header() -> None:
+    print(
+        f"{'case':<9} {'solver':<18} {'effort':>11} {'objective':>11} {'final err':>9} {'worst viol':>16} {'iter':>5} "
+        f"{'time [ms]':>10} {'runs':>4} {'build [ms]':>10} {'ratio':>7}  status"
+    )
+
+
+def print_row(r: dict, ratio: float | None = None) -> None:
+    if "cost" not in r:
+        print(f"{r['case']:<9} {r['solver']:<18} {'':>11} {'':>11} {'':>9} {'':>16} {'':>5} {'':>10} {'':>4} {'':>10} {'':>7}  {r['status']}")
+        return
+    viol = f"{r['worst_kind'] or '-'} {r['worst_violation']:.1e}" if r["worst_violation"] > 0 else "0"
+    build = "" if r.get("build_s") is None else f"{r['build_s'] * 1e3:.0f}"
+    rat = "" if ratio is None else f"{ratio:.2f}"
+    runs = f"{r['runs']}" if r["runs"] else "w"  # w: the warm-up was the only (long) run
+    print(
+        f"{r['case']:<9} {r['solver']:<18} {r['cost']:>11.6g} {r['objective']:>11.6g} {r['final_error']:>9.1e} "
+        f"{viol:>16} {r['iterations']:>5} {r['time_s'] * 1e3:>10.1f} {runs:>4} {build:>10} {rat:>7}  {r['status']}"
+    )
+
+
+def add_ratios(rows: list[dict]) -> None:
+    for r in rows:
+        ours = next((o for o in rows if o["case"] == r["case"] and o.get("default")), None)
+        if "time_s" in r and ours is not None:
+            r["ratio_to_ours"] = r["time_s"] / ours["time_s"]
+            r["objective_vs_ours"] = r["objective"] / ours["objective"] - 1.0
+
+
+def machine(crocoddyl_versions: dict | None) -> dict:
+    import casadi
+    import pinocchio
+    import scipy
+
+    cpu = platform.processor()
+    with contextlib.suppress(OSError):
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "platform": platform.platform(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+        "pinocchio": pinocchio.__version__,
+        "casadi": casadi.__version__,
+        "crocoddyl_venv": crocoddyl_versions,
+        "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS"),
+        "load_average": list(os.getloadavg()),
+    }
+
+
+def scaling_plot(rows: list[dict], path: Path) -> dict:
+    """Time vs joint count of the chains per solver, log-log, with fitted exponents; the fits."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fits = {}
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
+    solvers = dict.fromkeys(r["solver"] for r in rows if r["case"].startswith("chain") and "time_s" in r)
+    for solver in solvers:
+        pts = sorted(
+            (int(r["case"][5:]), r["time_s"]) for r in rows if r["solver"] == solver and r["case"].startswith("chain") and "time_s" in r
+        )
+        if len(pts) < 2:
+            continue
+        n, t = np.array(pts, dtype=float).T
+        slope, intercept = np.polyfit(np.log(n), np.log(t), 1)
+        fits[solver] = {"exponent": float(slope), "joints": n.tolist(), "time_s": t.tolist()}
+        (line,) = ax.loglog(n, t, "o-", label=f"{solver}: t ~ n^{slope:.2f}")
+        ax.loglog(n, np.exp(intercept) * n**slope, ":", color=line.get_color(), linewidth=0.8)
+    ax.set_xlabel("joints n (planar chain)")
+    ax.set_ylabel("solve time [s] (median)")
+    ax.set_title("Solve time vs joint count, one run, 2-core machine")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return fits
+
+
+def write_json(document: dict, path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(document, indent=1, allow_nan=False) + "\n")
+    tmp.replace(path)
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="Example 1 and chains of 2 and 4 joints only")
+    parser.add_argument("--repeats", type=int, default=None, help="timed runs after the warm-up (5; quick 3)")
+    parser.add_argument("--budget", type=float, default=None, help="stop timing after this many s (10; quick 3)")
+    parser.add_argument("--time-limit", type=float, default=20.0, help="s allowed to a non-default method")
+    parser.add_argument("--intervals", type=int, default=100, help="collocation / shooting intervals")
+    parser.add_argument("--points", type=int, default=DEFAULT_POINTS, help="evaluation grid (odd)")
+    parser.add_argument("--no-crocoddyl", action="store_true")
+    parser.add_argument("--out", default=None)
+    args = parser.parse_args(argv)
+    args.repeats = args.repeats if args.repeats is not None else (3 if args.quick else 5)
+    args.budget = args.budget if args.budget is not None else (3.0 if args.quick else 10.0)
+    suffix = "_quick" if args.quick else ""
+    out = Path(args.out) if args.out else RESULTS / f"peers{suffix}.json"
+    started = time.perf_counter()
+    load_start = list(os.getloadavg())
+    print(f"ours = planner default method '{default_method()}'; methods: {', '.join(METHODS)}")
+    print_header()
+    rows: list[dict] = []
+    for name, problem in cases(args.quick):
+        case = Case.from_problem(name, problem)
+        mine, ours = run_ours(name, problem, case, args)
+        rows += mine
+        rows += run_casadi(name, case, ours, args)
+        if not args.no_crocoddyl:
+            rows += run_crocoddyl(name, case, args)
+    add_ratios(rows)
+    print("\nratio = time / ours (planner default); effort and objective (effort + chains' acceleration")
+    print("term) by the shared evaluator [N^2 m^2 s]; final err = max(|q(tf)-qf| [rad], |qd(tf)-qdf| [rad/s]);")
+    print("worst viol = largest excess / limit on the grid; runs w = one long warm-up run only\n")
+    print_header()
+    for r in rows:
+        print_row(r, r.get("ratio_to_ours"))
+    croc_versions = next((r["versions"] for r in rows if "versions" in r), None)
+    document = {
+        "machine": machine(croc_versions),
+        "load_average_at_start": load_start,
+        "settings": {
+            "default_method": default_method(),
+            "methods": list(METHODS),
+            "repeats": args.repeats,
+            "budget_s": args.budget,
+            "time_limit_s": args.time_limit,
+            "intervals": args.intervals,
+            "evaluation_points": args.points,
+            "quick": args.quick,
+        },
+        "rows": rows,
+    }
+    if not args.quick:
+        png = RESULTS / "peers_scaling.png"
+        document["scaling"] = scaling_plot(rows, png)
+        for solver, fit in document["scaling"].items():
+            print(f"chains: {solver:<22} time ~ n^{fit['exponent']:.2f}")
+        print(f"wrote {png}")
+    document["wall_time_s"] = time.perf_counter() - started
+    write_json(document, out)
+    print(f"wrote {out} ({document['wall_time_s']:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()
