@@ -3,6 +3,10 @@ PYTHON ?= python3
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+# Crocoddyl 3.2.1's wheel silently drops gravity with pin 4.1.0 (fine with 4.0.0): the peer benchmark
+# runs it in its own venv, as a subprocess, and leaves .venv's pin alone.
+PEERS_VENV := benchmarks/.venv-peers
+PEERS_STAMP := $(PEERS_VENV)/.installed
 # The NLPs are small and dense: BLAS threads only add contention (up to 8x slower SLSQP on 2 cores).
 export OPENBLAS_NUM_THREADS ?= 1
 
@@ -17,6 +21,12 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	touch $(STAMP)
 
 install: $(STAMP)
+
+$(PEERS_STAMP):
+	$(PYTHON) -m venv $(PEERS_VENV)
+	$(PEERS_VENV)/bin/python -m pip install --quiet --upgrade pip
+	$(PEERS_VENV)/bin/python -m pip install --quiet "pin==4.0.0" "crocoddyl==3.2.1"
+	touch $(PEERS_STAMP)
 
 demo: $(STAMP)
 	$(BIN)/python examples/paper_example1.py
@@ -34,10 +44,11 @@ format: $(STAMP)
 	$(BIN)/ruff format .
 	$(BIN)/ruff check --fix .
 
-bench: $(STAMP)
+bench: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/python benchmarks/bench_example1.py
 	$(BIN)/python -m benchmarks.bench_constraints
 	$(BIN)/python benchmarks/bench_mismatch.py
+	$(BIN)/python -m benchmarks.bench_peers
 
 clean:
-	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache
+	rm -rf $(VENV) $(PEERS_VENV) build *.egg-info .pytest_cache .ruff_cache

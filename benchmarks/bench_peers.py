@@ -34,8 +34,10 @@ import os
 import platform
 import signal
 import statistics
+import subprocess
 import sys
 import time
+import traceback
 import warnings
 from collections.abc import Callable
 from pathlib import Path
@@ -69,7 +71,9 @@ def cases(quick: bool) -> list[tuple[str, Problem]]:
     """(name, Problem) of every case, fixed final time and joint-space goals."""
     two_link = robots.load("two-link")
     # The paper's Example 1, unconstrained case (planner/paper.py): (0, 30) -> (120, 60) deg, tf 1 s, K 2.
-    out = [("example1", Problem(two_link, np.deg2rad([0.0, 30.0]), np.deg2rad([120.0, 60.0]), tf=1.0, terms=2))]
+    out = [
+        ("example1", Problem(two_link, np.deg2rad([0.0, 30.0]), np.deg2rad([120.0, 60.0]), tf=1.0, terms=2))
+    ]
     if not quick:
         out.append(("ur5", Problem(robots.load("ur5"), *UR5_MOTION, tf=2.0, terms=2)))
         with warnings.catch_warnings():
@@ -96,9 +100,7 @@ def chain_problem(n: int) -> Problem:
     robot = robots.load(str(chain_path(n)))
     M = pin.crba(robot.model, robot.model.createData(), np.zeros(n))
     weight = CHAIN_ACCEL * float(np.trace(M @ M)) / n
-    return Problem(
-        robot, np.zeros(n), np.full(n, CHAIN_BEND_RAD / n), tf=2.0, terms=2, accel_weight=weight
-    )
+    return Problem(robot, np.zeros(n), np.full(n, CHAIN_BEND_RAD / n), tf=2.0, terms=2, accel_weight=weight)
 
 
 class TimeLimitError(Exception):
@@ -201,7 +203,7 @@ def run_ours(name: str, problem: Problem, case: Case, args) -> tuple[list[dict],
 def run_casadi(name: str, case: Case, ours, args) -> list[dict]:
     from benchmarks.peers.casadi_collocation import Collocation
 
-    col = Collocation(case, intervals=args.intervals)
+    col = Collocation(case, intervals=args.intervals, max_wall_time_s=args.peer_time_limit)
     cubic = Trajectory.cubic(case.t0, case.tf, case.q0, case.qf, case.qd0, case.qdf, 0)
     rows = []
     starts = [("casadi-ipopt", cubic)]
@@ -243,17 +245,24 @@ def run_crocoddyl(name: str, case: Case, args) -> list[dict]:
     payload = croc.make_input(
         case, cubic, intervals=args.intervals, repeats=args.repeats, budget_s=args.budget
     )
-    answer = croc.run(payload)
+    try:
+        answer = croc.run(payload, timeout_s=args.peer_time_limit + 2 * args.budget + 60.0)
+    except subprocess.TimeoutExpired:
+        rows = [row(name, "crocoddyl", status=f"timeout > {args.peer_time_limit:g} s (killed)")]
+        print_row(rows[0])
+        return rows
     gravity = answer["gravity_check"]
     ev, consistency = croc.evaluate_answer(case, answer, args.points)
     ok = gravity["max_abs_vs_aba_with_gravity"] < 1e-8 and answer["model_check_max_abs_tau"] < 1e-8
+    own = croc.own_final_error(case, answer)
     status = ("converged" if answer["converged"] else "not converged") if ok else "INVALID: dynamics differ"
+    status += f" (own rollout err {own:.0e})"
     out = row(
         name,
         "crocoddyl",
         ev,
-        own_cost=2.0 * answer["cost"],  # Crocoddyl's 1/2-weighted costs, terminal and barrier included
-        own_final_error=croc.own_final_error(case, answer),
+        own_cost=2.0 * answer["cost"] / payload["cost_scale"],  # its 1/2-weighted, scaled costs, all terms
+        own_final_error=own,
         status=status,
         iterations=answer["iterations"],
         time_s=answer["solve_time_s"],
@@ -273,25 +282,40 @@ def run_crocoddyl(name: str, case: Case, args) -> list[dict]:
     return [out]
 
 
+COLUMNS = (
+    ("case", "<9"), ("solver", "<18"), ("effort", ">11"), ("objective", ">11"), ("final err", ">9"),
+    ("worst viol", ">16"), ("iter", ">5"), ("time [ms]", ">10"), ("runs", ">4"), ("build [ms]", ">10"),
+    ("ratio", ">7"),
+)  # fmt: skip
+
+
+def _line(values: list[str], status: str) -> str:
+    return " ".join(f"{v:{fmt}}" for v, (_, fmt) in zip(values, COLUMNS)) + f"  {status}"
+
+
 def print_header() -> None:
-    print(
-        f"{'case':<9} {'solver':<18} {'effort':>11} {'objective':>11} {'final err':>9} {'worst viol':>16} {'iter':>5} "
-        f"{'time [ms]':>10} {'runs':>4} {'build [ms]':>10} {'ratio':>7}  status"
-    )
+    print(_line([name for name, _ in COLUMNS], "status"))
 
 
 def print_row(r: dict, ratio: float | None = None) -> None:
     if "cost" not in r:
-        print(f"{r['case']:<9} {r['solver']:<18} {'':>11} {'':>11} {'':>9} {'':>16} {'':>5} {'':>10} {'':>4} {'':>10} {'':>7}  {r['status']}")
+        print(_line([r["case"], r["solver"]] + [""] * (len(COLUMNS) - 2), r["status"]))
         return
     viol = f"{r['worst_kind'] or '-'} {r['worst_violation']:.1e}" if r["worst_violation"] > 0 else "0"
-    build = "" if r.get("build_s") is None else f"{r['build_s'] * 1e3:.0f}"
-    rat = "" if ratio is None else f"{ratio:.2f}"
-    runs = f"{r['runs']}" if r["runs"] else "w"  # w: the warm-up was the only (long) run
-    print(
-        f"{r['case']:<9} {r['solver']:<18} {r['cost']:>11.6g} {r['objective']:>11.6g} {r['final_error']:>9.1e} "
-        f"{viol:>16} {r['iterations']:>5} {r['time_s'] * 1e3:>10.1f} {runs:>4} {build:>10} {rat:>7}  {r['status']}"
-    )
+    values = [
+        r["case"],
+        r["solver"],
+        f"{r['cost']:.6g}",
+        f"{r['objective']:.6g}",
+        f"{r['final_error']:.1e}",
+        viol,
+        f"{r['iterations']}",
+        f"{r['time_s'] * 1e3:.1f}",
+        f"{r['runs']}" if r["runs"] else "w",  # w: the warm-up was the only (long) run
+        "" if r.get("build_s") is None else f"{r['build_s'] * 1e3:.0f}",
+        "" if ratio is None else f"{ratio:.2f}",
+    ]
+    print(_line(values, r["status"]))
 
 
 def add_ratios(rows: list[dict]) -> None:
@@ -328,6 +352,22 @@ def machine(crocoddyl_versions: dict | None) -> dict:
     }
 
 
+def settings(args) -> dict:
+    return {
+        "default_method": default_method(),
+        "methods": list(METHODS),
+        "repeats": args.repeats,
+        "budget_s": args.budget,
+        "time_limit_s": args.time_limit,
+        "peer_time_limit_s": args.peer_time_limit,
+        "nelder_mead_time_limit_s": NELDER_MEAD_LIMIT_S,
+        "intervals": args.intervals,
+        "evaluation_points": args.points,
+        "chain_accel_factor": CHAIN_ACCEL,
+        "quick": args.quick,
+    }
+
+
 def scaling_plot(rows: list[dict], path: Path) -> dict:
     """Time vs joint count of the chains per solver, log-log, with fitted exponents; the fits."""
     import matplotlib
@@ -340,7 +380,9 @@ def scaling_plot(rows: list[dict], path: Path) -> dict:
     solvers = dict.fromkeys(r["solver"] for r in rows if r["case"].startswith("chain") and "time_s" in r)
     for solver in solvers:
         pts = sorted(
-            (int(r["case"][5:]), r["time_s"]) for r in rows if r["solver"] == solver and r["case"].startswith("chain") and "time_s" in r
+            (int(r["case"][5:]), r["time_s"])
+            for r in rows
+            if r["solver"] == solver and r["case"].startswith("chain") and "time_s" in r
         )
         if len(pts) < 2:
             continue
@@ -372,8 +414,11 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="Example 1 and chains of 2 and 4 joints only")
     parser.add_argument("--repeats", type=int, default=None, help="timed runs after the warm-up (5; quick 3)")
-    parser.add_argument("--budget", type=float, default=None, help="stop timing after this many s (10; quick 3)")
+    parser.add_argument(
+        "--budget", type=float, default=None, help="stop timing after this many s (10; quick 3)"
+    )
     parser.add_argument("--time-limit", type=float, default=20.0, help="s allowed to a non-default method")
+    parser.add_argument("--peer-time-limit", type=float, default=150.0, help="s allowed to a peer's solve")
     parser.add_argument("--intervals", type=int, default=100, help="collocation / shooting intervals")
     parser.add_argument("--points", type=int, default=DEFAULT_POINTS, help="evaluation grid (odd)")
     parser.add_argument("--no-crocoddyl", action="store_true")
@@ -388,36 +433,33 @@ def main(argv: list[str] | None = None) -> None:
     print(f"ours = planner default method '{default_method()}'; methods: {', '.join(METHODS)}")
     print_header()
     rows: list[dict] = []
+    document = {"machine": machine(None), "load_average_at_start": load_start, "settings": settings(args)}
     for name, problem in cases(args.quick):
         case = Case.from_problem(name, problem)
         mine, ours = run_ours(name, problem, case, args)
         rows += mine
-        rows += run_casadi(name, case, ours, args)
+        peers = [("casadi-ipopt", run_casadi, (name, case, ours, args))]
         if not args.no_crocoddyl:
-            rows += run_crocoddyl(name, case, args)
+            peers.append(("crocoddyl", run_crocoddyl, (name, case, args)))
+        for solver, run, run_args in peers:
+            try:
+                rows += run(*run_args)
+            except Exception as exc:  # one failing peer must not lose the others' numbers
+                traceback.print_exc()
+                rows.append(row(name, solver, status=f"error: {type(exc).__name__}: {exc}"[:200]))
+                print_row(rows[-1])
+        write_json({**document, "rows": rows, "partial": True}, out)  # a crash keeps what was measured
     add_ratios(rows)
     print("\nratio = time / ours (planner default); effort and objective (effort + chains' acceleration")
-    print("term) by the shared evaluator [N^2 m^2 s]; final err = max(|q(tf)-qf| [rad], |qd(tf)-qdf| [rad/s]);")
+    print(
+        "term) by the shared evaluator [N^2 m^2 s]; final err = max(|q(tf)-qf| [rad], |qd(tf)-qdf| [rad/s]);"
+    )
     print("worst viol = largest excess / limit on the grid; runs w = one long warm-up run only\n")
     print_header()
     for r in rows:
         print_row(r, r.get("ratio_to_ours"))
     croc_versions = next((r["versions"] for r in rows if "versions" in r), None)
-    document = {
-        "machine": machine(croc_versions),
-        "load_average_at_start": load_start,
-        "settings": {
-            "default_method": default_method(),
-            "methods": list(METHODS),
-            "repeats": args.repeats,
-            "budget_s": args.budget,
-            "time_limit_s": args.time_limit,
-            "intervals": args.intervals,
-            "evaluation_points": args.points,
-            "quick": args.quick,
-        },
-        "rows": rows,
-    }
+    document = {**document, "machine": machine(croc_versions), "rows": rows}
     if not args.quick:
         png = RESULTS / "peers_scaling.png"
         document["scaling"] = scaling_plot(rows, png)

@@ -137,9 +137,7 @@ def torques(robot, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray
     model = robot.model
     data = model.createData()
     config = robot.configuration(q)
-    return np.array(
-        [pin.rnea(model, data, c, v, a).copy() for c, v, a in zip(config, qd, qdd, strict=True)]
-    )
+    return np.array([pin.rnea(model, data, c, v, a).copy() for c, v, a in zip(config, qd, qdd, strict=True)])
 
 
 def evaluate_samples(

@@ -50,7 +50,12 @@ class Collocation:
     """Build once (symbolic NLP + IPOPT instance), solve many times from different guesses."""
 
     def __init__(
-        self, case: Case, intervals: int = DEFAULT_INTERVALS, tol: float = 1e-8, max_iter: int = 3000
+        self,
+        case: Case,
+        intervals: int = DEFAULT_INTERVALS,
+        tol: float = 1e-8,
+        max_iter: int = 3000,
+        max_wall_time_s: float | None = None,
     ) -> None:
         start = time.perf_counter()
         self.case, self.intervals = case, intervals
@@ -91,8 +96,20 @@ class Collocation:
             ubg.append(lim)
         x = ca.vertcat(ca.vec(Q), ca.vec(QD), ca.vec(U))
         self._shape = (n, P)
-        lo = np.concatenate([self._bounds(case.lower, case.q0, case.qf), self._bounds(-case.velocity_limit, case.qd0, case.qdf), np.full(n * P, -np.inf)])
-        hi = np.concatenate([self._bounds(case.upper, case.q0, case.qf), self._bounds(case.velocity_limit, case.qd0, case.qdf), np.full(n * P, np.inf)])
+        lo = np.concatenate(
+            [
+                self._bounds(case.lower, case.q0, case.qf),
+                self._bounds(-case.velocity_limit, case.qd0, case.qdf),
+                np.full(n * P, -np.inf),
+            ]
+        )
+        hi = np.concatenate(
+            [
+                self._bounds(case.upper, case.q0, case.qf),
+                self._bounds(case.velocity_limit, case.qd0, case.qdf),
+                np.full(n * P, np.inf),
+            ]
+        )
         self.lbx, self.ubx = lo, hi
         self.lbg, self.ubg = np.concatenate(lbg), np.concatenate(ubg)
         self.nx, self.ng = int(x.size1()), int(self.lbg.size)
@@ -100,11 +117,15 @@ class Collocation:
             "print_time": False,
             "ipopt": {"print_level": 0, "tol": tol, "max_iter": max_iter, "sb": "yes"},
         }
-        self.solver = ca.nlpsol("hermite_simpson", "ipopt", {"x": x, "f": objective, "g": ca.vertcat(*g)}, options)
+        if max_wall_time_s:
+            options["ipopt"]["max_wall_time"] = float(max_wall_time_s)
+        self.solver = ca.nlpsol(
+            "hermite_simpson", "ipopt", {"x": x, "f": objective, "g": ca.vertcat(*g)}, options
+        )
         self.build_time_s = time.perf_counter() - start
 
     def _bounds(self, limit: np.ndarray, first: np.ndarray, last: np.ndarray) -> np.ndarray:
-        n, P = self._shape
+        P = self._shape[1]
         out = np.repeat(np.asarray(limit, float)[:, None], P, axis=1)
         out[:, 0], out[:, -1] = first, last
         return out.reshape(-1, order="F")

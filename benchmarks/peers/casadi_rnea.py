@@ -20,7 +20,11 @@ AXES = {"X": (1.0, 0.0, 0.0), "Y": (0.0, 1.0, 0.0), "Z": (0.0, 0.0, 1.0)}
 def _joint_kind(joint) -> tuple[str, np.ndarray]:
     """('revolute' | 'prismatic', unit axis) of a 1-dof Pinocchio joint model."""
     name = joint.shortname()
-    for prefix, kind in (("JointModelRUB", "revolute"), ("JointModelR", "revolute"), ("JointModelP", "prismatic")):
+    for prefix, kind in (
+        ("JointModelRUB", "revolute"),
+        ("JointModelR", "revolute"),
+        ("JointModelP", "prismatic"),
+    ):
         rest = name[len(prefix) :]
         if name.startswith(prefix) and rest in AXES:
             return kind, np.array(AXES[rest])
@@ -80,6 +84,7 @@ def rnea_function(model: pin.Model, name: str = "rnea") -> ca.Function:
         lin_v[i], ang_v[i], lin_a[i], ang_a[i] = v, w, al, aw
         inertia = model.inertias[i]
         m, c, Ic = float(inertia.mass), ca.DM(inertia.lever), ca.DM(inertia.inertia)
+
         # f = I a + v x* (I v), spatial inertia about the joint origin with COM lever c
         def apply(lin, ang, m=m, c=c, Ic=Ic):
             f = m * (lin - ca.cross(c, ang))
@@ -96,7 +101,9 @@ def rnea_function(model: pin.Model, name: str = "rnea") -> ca.Function:
         kind, axis = _joint_kind(joint)
         k = S[i]
         ax = ca.DM(axis)
-        tau[k] = (ca.dot(ax, torque[i]) if kind == "revolute" else ca.dot(ax, force[i])) + armature[k] * qdd[k]
+        tau[k] = (ca.dot(ax, torque[i]) if kind == "revolute" else ca.dot(ax, force[i])) + armature[k] * qdd[
+            k
+        ]
         parent = model.parents[i]
         if parent > 0:  # force in this frame -> parent frame: f' = R f, n' = R n + p x (R f)
             Rf = rot[i] @ force[i]

@@ -18,13 +18,14 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from benchmarks.common.evaluate import Case, Evaluation, evaluate_samples, grid, torques
+from benchmarks.common.evaluate import Case, Evaluation, evaluate, evaluate_samples, grid, torques
 
 SCRIPT = Path(__file__).with_name("crocoddyl_fddp.py")
 VENV_PYTHON = Path(__file__).resolve().parents[1] / ".venv-peers" / "bin" / "python"
 DEFAULT_INTERVALS = 100
-TERMINAL_WEIGHT = 1e8  # final-state penalty: ~1e-6 rad left on Example 1 at no extra iterations
-BARRIER_WEIGHT = 1e6  # position/velocity-limit penalty
+# Costs are scaled so that the cubic guess costs 1 (as our solver scales its own), then:
+TERMINAL_WEIGHT = 1e5  # final-state penalty: ~1e-6 rad left on Example 1 at no extra iterations
+BARRIER_WEIGHT = 1e3  # position/velocity-limit penalty
 
 
 def peers_python() -> Path | None:
@@ -60,8 +61,14 @@ def make_input(
     budget_s: float = np.inf,
     barrier_weight: float = BARRIER_WEIGHT,
 ) -> dict:
-    """The JSON case: model, boundary states, costs, bounds, an initial guess from ``guess(t, order)``."""
+    """The JSON case: model, boundary states, costs, bounds, an initial guess from ``guess(t, order)``.
+
+    Every cost weight is divided by the objective of the cubic guess (the shared
+    evaluator's), so that the guess costs about 1 whatever the robot: the terminal and
+    barrier weights then mean the same on a two-link arm and a 32-link chain.
+    """
     robot = case.robot
+    scale = 1.0 / max(evaluate(case, guess, 201).objective, 1e-12)
     t = np.linspace(case.t0, case.tf, intervals + 1)
     q, qd, qdd = (np.asarray(guess(t, k)) for k in range(3))
     us = torques(robot, q[:-1], qd[:-1], qdd[:-1])
@@ -71,6 +78,7 @@ def make_input(
 
     def bound(values) -> list[float | None]:
         return [float(v) if np.isfinite(v) else None for v in values]
+
     return {
         "model": _model_spec(robot),
         "joints": list(robot.joints),
@@ -79,8 +87,9 @@ def make_input(
         "xf": _state(robot, case.qf, case.qdf),
         "tf": case.tf - case.t0,
         "intervals": intervals,
-        "weights": case.weights.tolist(),
-        "accel_weight": float(case.accel_weight),
+        "cost_scale": scale,
+        "weights": (scale * case.weights).tolist(),
+        "accel_weight": scale * float(case.accel_weight),
         "torque_limit": bound(case.torque_limit),
         "state_lower": bound(np.concatenate([case.lower, -case.velocity_limit])),
         "state_upper": bound(np.concatenate([case.upper, case.velocity_limit])),

@@ -1,6 +1,7 @@
 """Peer B: Crocoddyl's FDDP (BoxFDDP where torques are limited), run in its own venv.
 
-Run as a script: ``python crocoddyl_fddp.py < case.json > result.json``. It imports
+Run as a script: ``python crocoddyl_fddp.py < case.json > result.json``, or
+``python crocoddyl_fddp.py --gravity-check ur5`` to compare its dynamics with ABA. It imports
 only numpy, pinocchio and crocoddyl, so it runs in benchmarks/.venv-peers (pin 4.0.0:
 crocoddyl 3.2.1's wheel drops gravity with pin 4.1.0, see :func:`gravity_check`).
 
@@ -126,7 +127,9 @@ def run(case: dict) -> dict:
     check = case["check"]
     data = model.createData()
     model_error = max(
-        float(np.abs(pin.rnea(model, data, np.asarray(q), np.asarray(v), np.asarray(a)) - np.asarray(t)).max())
+        float(
+            np.abs(pin.rnea(model, data, np.asarray(q), np.asarray(v), np.asarray(a)) - np.asarray(t)).max()
+        )
         for q, v, a, t in zip(check["q"], check["v"], check["a"], check["tau"], strict=True)
     )
     start = time.perf_counter()
@@ -143,7 +146,11 @@ def run(case: dict) -> dict:
         if sum(times[1:]) > budget or times[0] > budget:  # a long warm-up is the measurement
             break
     return {
-        "versions": {"pinocchio": pin.__version__, "crocoddyl": crocoddyl.__version__, "numpy": np.__version__},
+        "versions": {
+            "pinocchio": pin.__version__,
+            "crocoddyl": crocoddyl.__version__,
+            "numpy": np.__version__,
+        },
         "gravity_check": gravity_check(model),
         "model_check_max_abs_tau": model_error,
         "solver": "BoxFDDP" if boxed else "FDDP",
@@ -163,6 +170,13 @@ def run(case: dict) -> dict:
 
 
 def main() -> None:
+    if len(sys.argv) == 3 and sys.argv[1] == "--gravity-check":  # e.g. --gravity-check ur5
+        import example_robot_data
+
+        model = example_robot_data.load(sys.argv[2]).model
+        report = {"pinocchio": pin.__version__, "crocoddyl": crocoddyl.__version__, **gravity_check(model)}
+        json.dump(report, sys.stdout)
+        return
     case = json.load(sys.stdin)
     json.dump(run(case), sys.stdout)
 
