@@ -9,7 +9,9 @@ problem and a panda problem (URDF limits), planar chains of 2-32 unit links. Sol
 every method of ``planner.METHODS`` ("ours"; Nelder-Mead on Example 1 only, methods
 other than the default stopped after ``--time-limit`` s), CasADi + IPOPT Hermite-Simpson
 collocation from the cubic guess and warm-started from our plan, Crocoddyl FDDP /
-BoxFDDP (in benchmarks/.venv-peers, see benchmarks/peers/crocoddyl_fddp.py).
+BoxFDDP (in benchmarks/.venv-peers, see benchmarks/peers/crocoddyl_fddp.py): its planned
+motion (knot states, quintic between them) is judged like the others; its torques
+replayed open loop are reported in the status column and the JSON.
 
 Every trajectory is judged by ONE evaluator (benchmarks/common/evaluate.py): effort
 by RNEA on a 2001-point Simpson grid, final-state error, worst limit violation on that
@@ -252,11 +254,11 @@ def run_crocoddyl(name: str, case: Case, args) -> list[dict]:
         print_row(rows[0])
         return rows
     gravity = answer["gravity_check"]
-    ev, consistency = croc.evaluate_answer(case, answer, args.points)
+    ev, replayed, consistency = croc.evaluate_answer(case, answer, args.points)
     ok = gravity["max_abs_vs_aba_with_gravity"] < 1e-8 and answer["model_check_max_abs_tau"] < 1e-8
     own = croc.own_final_error(case, answer)
     status = ("converged" if answer["converged"] else "not converged") if ok else "INVALID: dynamics differ"
-    status += f" (own rollout err {own:.0e})"
+    status += f"; open-loop replay: final err {replayed.final_error:.0e}, viol {replayed.worst_relative:.0e}"
     out = row(
         name,
         "crocoddyl",
@@ -275,7 +277,8 @@ def run_crocoddyl(name: str, case: Case, args) -> list[dict]:
         intervals=args.intervals,
         gravity_check=gravity,
         model_check_max_abs_tau=answer["model_check_max_abs_tau"],
-        simulation_rnea_vs_applied_torque=consistency,
+        open_loop_replay=replayed.to_dict(),
+        replay_rnea_vs_applied_torque=consistency,
         versions=answer["versions"],
     )
     print_row(out)

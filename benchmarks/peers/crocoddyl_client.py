@@ -1,10 +1,16 @@
-"""Our side of Peer B: write the case for the Crocoddyl subprocess, read its torques back, simulate.
+"""Our side of Peer B: write the case for the Crocoddyl subprocess, read its plan back, judge it.
 
 Crocoddyl runs in benchmarks/.venv-peers (see crocoddyl_fddp.py for why). Its answer
-is a sequence of piecewise-constant torques; what they do to the robot is found here,
-in this process, by simulating Pinocchio's ABA (gravity included) with fine RK4 steps
-on the evaluation grid, and the shared evaluator judges that motion. Crocoddyl's own
-rollout (its ``xs``) is reported beside it.
+is a state trajectory xs at the knots and piecewise-constant torques us. Two readings:
+
+- :func:`state_path` (the one in the table): its planned motion, a quintic on each
+  interval through the knot positions, velocities and accelerations (ABA of the knot
+  state under that interval's torque), judged like every other plan: torques by RNEA
+  along the path. Ours and the collocation peer are judged the same way, on their
+  planned motions.
+- :func:`simulate` (reported beside it): its torques replayed open loop, zero-order
+  hold, on Pinocchio's ABA with fine RK4 steps. Where the arm's open-loop dynamics
+  amplify the RK4(dt) error of Crocoddyl's own rollout, this ends far from the goal.
 """
 
 from __future__ import annotations
@@ -167,11 +173,71 @@ def simulate(case: Case, us: np.ndarray, points: int) -> tuple[np.ndarray, ...]:
     return t, q, qd, qdd, applied
 
 
-def evaluate_answer(case: Case, answer: dict, points: int) -> tuple[Evaluation, float]:
-    """Shared evaluation of the simulated torques, and RNEA's |tau - applied| [N m] as a check."""
+def replay(case: Case, answer: dict, points: int) -> tuple[Evaluation, float]:
+    """Shared evaluation of the torques replayed open loop, and RNEA's |tau - applied| [N m] as a check."""
     t, q, qd, qdd, applied = simulate(case, np.asarray(answer["us"]), points)
     tau = torques(case.robot, q, qd, qdd)
     return evaluate_samples(case, t, q, qd, qdd, tau), float(np.abs(tau - applied).max())
+
+
+def knot_states(case: Case, answer: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Knot positions q (N+1, n) [rad] and velocities qd, and each interval's end accelerations.
+
+    Returns (q, qd, a_start, a_end): a_start[k] = ABA(q_k, qd_k, u_k) and a_end[k] =
+    ABA(q_k+1, qd_k+1, u_k), the accelerations at both ends of interval k under its torque.
+    """
+    robot, model = case.robot, case.robot.model
+    data = model.createData()
+    xs, us = np.asarray(answer["xs"], dtype=float), np.asarray(answer["us"], dtype=float)
+    config, qd = xs[:, : model.nq], xs[:, model.nq :]
+    q = np.unwrap(robot.angles(config), axis=0)  # continuous joints: no 2 pi jumps
+    a_start = np.array([pin.aba(model, data, config[k], qd[k], us[k]).copy() for k in range(len(us))])
+    a_end = np.array([pin.aba(model, data, config[k + 1], qd[k + 1], us[k]).copy() for k in range(len(us))])
+    return q, qd, a_start, a_end
+
+
+def state_path(case: Case, answer: dict):
+    """Crocoddyl's planned motion as a callable (t, order) -> (len(t), n), order 0..2.
+
+    On each interval the quintic through (q, qd, qdd) at both knots, the accelerations
+    being the ones its torque gives there (:func:`knot_states`): C1 at the knots, with
+    the acceleration jumps of piecewise-constant torques.
+    """
+    q, qd, a0, a1 = knot_states(case, answer)
+    N = len(a0)
+    h = (case.tf - case.t0) / N
+    p0, p1, v0, v1 = q[:-1], q[1:], qd[:-1], qd[1:]
+    dp = p1 - p0 - v0 * h - a0 * h**2 / 2  # what the cubic-and-up terms must add at s = h
+    dv, da = v1 - v0 - a0 * h, a1 - a0
+    c = [
+        p0,
+        v0,
+        a0 / 2,
+        (10 * dp - 4 * dv * h + da * h**2 / 2) / h**3,
+        (-15 * dp + 7 * dv * h - da * h**2) / h**4,
+        (6 * dp - 3 * dv * h + da * h**2 / 2) / h**5,
+    ]
+
+    def evaluate_path(t, order: int = 0) -> np.ndarray:
+        if order not in (0, 1, 2):
+            raise ValueError(f"order must be 0, 1 or 2, got {order}")
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        k = np.clip(np.floor((t - case.t0) / h + 1e-9).astype(int), 0, N - 1)  # a knot starts its interval
+        s = (np.clip(t, case.t0, case.tf) - case.t0 - k * h)[:, None]
+        out = np.zeros((len(t), q.shape[1]))
+        for j in range(order, 6):
+            factor = float(np.prod(np.arange(j - order + 1, j + 1)))  # d^order/ds^order of s^j
+            out += factor * c[j][k] * s ** (j - order)
+        return out
+
+    return evaluate_path
+
+
+def evaluate_answer(case: Case, answer: dict, points: int) -> tuple[Evaluation, Evaluation, float]:
+    """(planned motion's evaluation, open-loop replay's evaluation, replay's RNEA consistency [N m])."""
+    planned = evaluate(case, state_path(case, answer), points)
+    replayed, consistency = replay(case, answer, points)
+    return planned, replayed, consistency
 
 
 def own_final_error(case: Case, answer: dict) -> float:

@@ -143,5 +143,14 @@ def test_crocoddyl_venv_keeps_gravity_and_solves_example1(example1):
     _, case = example1
     answer = croc.run(croc.make_input(case, cubic(case), intervals=50, repeats=0))
     assert answer["converged"] and answer["model_check_max_abs_tau"] < 1e-9
-    ev, consistency = croc.evaluate_answer(case, answer, 201)
-    assert ev.cost == pytest.approx(96.9, abs=0.1) and ev.final_error < 1e-4 and consistency < 1e-9
+    ev, replayed, consistency = croc.evaluate_answer(case, answer, 201)
+    assert ev.cost == pytest.approx(96.9, abs=0.1) and ev.final_error < 1e-4
+    assert replayed.cost == pytest.approx(ev.cost, rel=1e-3) and replayed.final_error < 1e-4
+    assert consistency < 1e-9
+    path = croc.state_path(case, answer)
+    q, qd, a_start, a_end = croc.knot_states(case, answer)
+    inner = np.linspace(case.t0, case.tf, 51)[1:] - 1e-7  # left limits at the knots
+    knots = np.linspace(case.t0, case.tf, 51)
+    assert np.abs(path(knots, 0) - q).max() < 1e-12 and np.abs(path(knots, 1) - qd).max() < 1e-9
+    assert np.abs(path(knots[:-1], 2) - a_start).max() < 1e-6  # right limits at the knots
+    assert np.abs(path(inner, 2) - a_end).max() < 1e-3
