@@ -20,7 +20,8 @@ import numpy as np
 from planner._checks import non_negative, whole
 from planner.exceptions import InvalidInputError
 from planner.model.basis import Trajectory
-from planner.model.problem import Problem, max_terms_for, min_samples
+from planner.model.problem import Problem
+from planner.model.resolution import max_terms_for, min_samples
 from planner.model.result import Result
 from planner.model.search import TermsStep
 from planner.nlp.program import NLP

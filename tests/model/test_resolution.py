@@ -10,7 +10,7 @@ import robots
 from planner import InvalidInputError, Problem, solve
 from planner.dynamics.inverse import inverse_dynamics
 from planner.model.paper import example1
-from planner.model.problem import min_samples
+from planner.model.resolution import min_samples
 
 
 @pytest.mark.parametrize(("terms", "samples"), [(60, 101), (5, 3), (3, 31), (2, 9)])
