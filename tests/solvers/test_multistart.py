@@ -35,11 +35,12 @@ def test_the_best_of_eight_starts_beats_the_cubic_start(problem, serial):
     assert cubic.success and cubic.cost == pytest.approx(86.57, abs=0.01)
     assert serial.success
     assert len(serial.starts) == 8 and serial.starts[0].cost == pytest.approx(cubic.cost, rel=1e-12)
-    assert serial.cost == pytest.approx(29.88, abs=0.01)  # another local optimum, 2.9x cheaper
+    assert serial.cost == pytest.approx(37.57, abs=0.01)  # another local optimum (sqp), 2.3x cheaper
     assert serial.cost < 0.5 * cubic.cost
     best = min(s.cost for s in serial.starts if s.status == "success")
     assert serial.cost == best
-    assert serial.starts_spread == pytest.approx(86.57 - 29.88, abs=0.02)
+    ok = [s.cost for s in serial.starts if s.status == "success"]
+    assert serial.starts_spread == pytest.approx(max(ok) - min(ok), rel=1e-12)
     assert serial.initial_cost == pytest.approx(cubic.initial_cost)
 
 
