@@ -167,10 +167,12 @@ def test_exposure_times():
 
 
 def test_effort_integral_is_the_plans_cost(plan):
-    # Same composite Simpson rule on the same samples as the planner's Effort term with
-    # unit weights: equal up to rounding.
+    # Same composite Simpson rule on the same samples as the solver's Effort term with unit
+    # weights: equal up to rounding to the cost on the samples; the reported cost is the
+    # dense-grid integral, within the quadrature error of the samples.
     motion = Motion.from_result(plan, "optimal")
-    assert motion.effort() == pytest.approx(plan.cost_terms["effort"], rel=1e-10)
+    assert motion.effort() == pytest.approx(plan.extra["cost_on_samples"], rel=1e-10)
+    assert motion.effort() == pytest.approx(plan.cost_terms["effort"], rel=1e-3)
     ax = figure([plan], "effort", labels=["optimal"]).axes[0]
     assert ax.get_legend().get_texts()[0].get_text() == f"optimal: J = {motion.effort():.4g} N² m² s"
 
