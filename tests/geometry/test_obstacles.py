@@ -13,7 +13,7 @@ from planner import InvalidInputError, Problem, solve
 from planner.geometry.scene import CollisionScene
 from planner.io import load_result
 from planner.model.obstacles import Box, Capsule, Sphere, load_obstacles, obstacle_from_dict, parse_obstacle
-from planner.nlp.distances import DistanceConstraint, distance_constraints
+from planner.nlp.distances import DISTANCE_TOLERANCE_M, DistanceConstraint, distance_constraints
 from planner.nlp.program import NLP
 from tests.constraint_cases import OBSTACLE_CASE, OBSTACLE_SPHERE, SAMPLES, TERMS, dense_times, fd_jacobian
 
@@ -287,5 +287,5 @@ def test_self_collision_pair_is_kept_apart():
     before = mesh_pair_distances(robot, free, "wrist_3_link_0", "upper_arm_link_0", dense_times(free))
     after = mesh_pair_distances(robot, kept, "wrist_3_link_0", "upper_arm_link_0", dense_times(kept))
     assert before.min() < 0.02  # the free plan comes closer than the clearance
-    assert after.min() >= 0.02 - 1e-6  # meshes inside the planner's hulls: at least as far
-    assert -1e-6 <= kept.margins["self_collision"] < 1e-4  # active
+    assert after.min() >= 0.02 - DISTANCE_TOLERANCE_M  # meshes inside the planner's hulls: as far
+    assert -DISTANCE_TOLERANCE_M <= kept.margins["self_collision"] < 1e-4  # active, certified
