@@ -1,6 +1,6 @@
 """Robots for fourier-planner: URDF files, example-robot-data, the paper's two-link arm."""
 
-from robots.loader import example_robot_names, load
+from robots.loader import example_robot_names, has_floating_base, load
 from robots.model import Robot, plannable_joints
 from robots.three_link import three_link_urdf
 from robots.two_link import TWO_LINK_NAME, two_link_urdf
@@ -9,6 +9,7 @@ __all__ = [
     "TWO_LINK_NAME",
     "Robot",
     "example_robot_names",
+    "has_floating_base",
     "load",
     "plannable_joints",
     "three_link_urdf",

@@ -21,6 +21,14 @@ def example_robot_names() -> list[str]:
     return sorted(example_robot_data.robots_loader.ROBOTS)
 
 
+def has_floating_base(name: str) -> bool:
+    """True for an example-robot-data robot whose loader adds a free-flyer root (legged, humanoid, ...)."""
+    import example_robot_data
+
+    loader = example_robot_data.robots_loader.ROBOTS.get(name)
+    return bool(getattr(loader, "free_flyer", False))
+
+
 def _describe_allowed() -> str:
     return (
         f"a URDF file path, '{TWO_LINK_NAME}', "

@@ -126,6 +126,23 @@ class Robot:
                     f"[{self.lower[i]:.6g}, {self.upper[i]:.6g}]"
                 )
 
+    @property
+    def floating_base(self) -> bool:
+        """True when the full model hangs from a free-flyer or planar root joint (a legged or mobile robot)."""
+        model = self.full_model
+        return any(
+            model.parents[j] == 0
+            and model.joints[j].shortname() in ("JointModelFreeFlyer", "JointModelPlanar")
+            for j in range(1, model.njoints)
+        )
+
+    def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """Joint torques tau (N, n) [N m] that realise the samples q, qd, qdd (each (N, n)), by RNEA."""
+        q, qd, qdd = (np.atleast_2d(np.asarray(v, dtype=float)) for v in (q, qd, qdd))
+        model, data = self.model, self.model.createData()
+        config = self.configuration(q)
+        return np.array([pin.rnea(model, data, config[j], qd[j], qdd[j]) for j in range(q.shape[0])])
+
     def frame_id(self, frame: str) -> int:
         """Index of a frame of the reduced model; InvalidInputError naming some frames if absent."""
         model = self.model

@@ -15,6 +15,8 @@ from planner.cli.commands import EXIT_USAGE
 from planner.cli.parser import build_parser
 from planner.exceptions import PlannerError
 
+OPTIONAL = {"meshcat": "viz", "matplotlib": "viz"}  # optional module -> the extra that installs it
+
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point: run a subcommand, turn user errors into one line and exit 2."""
@@ -24,6 +26,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         return args.func(args)
     except PlannerError as exc:
         print(f"fourier-plan: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except ModuleNotFoundError as exc:  # meshcat / matplotlib without the viz extra
+        root = (exc.name or "").split(".")[0]
+        if root not in OPTIONAL:
+            raise
+        print(
+            f"fourier-plan: error: {args.command} needs {root}, which is not installed: "
+            f"pip install 'fourier-planner[{OPTIONAL[root]}]'",
+            file=sys.stderr,
+        )
         return EXIT_USAGE
     except KeyboardInterrupt:
         return 130

@@ -31,45 +31,50 @@ def parse_values(tokens: Sequence[str] | None, what: str) -> np.ndarray | None:
 
 
 def problem_from_args(args: argparse.Namespace):
-    """Build the Problem the motion arguments describe."""
+    """Build the Problem the arguments describe: a problem file (flags override it) or the flags alone."""
     import robots
-    from planner.model.problem import DEFAULT_SAMPLES, DEFAULT_TF_MIN_S, Problem
+    from planner.cli.problem_files import is_problem_file, problem_from_file
+    from planner.model.problem import DEFAULT_TF_MIN_S, Problem
 
-    joints = [j.strip() for j in args.joints.split(",") if j.strip()] if args.joints else None
-    robot = robots.load(args.robot, joints=joints)
+    from_file = is_problem_file(args.robot)
     scale = np.pi / 180.0 if args.degrees else 1.0
 
     def values(name: str) -> np.ndarray | None:
         v = parse_values(getattr(args, name), f"--{name}")
         return None if v is None else v * scale
 
-    tf_range = None
+    given: dict = {k: v for k in ("q0", "qf", "qd0", "qdf", "qdd0", "qddf") if (v := values(k)) is not None}
     if args.tf_max is not None:
         tf_min = DEFAULT_TF_MIN_S if args.tf_min is None else args.tf_min
-        tf_range = (tf_min, args.tf_max)
         if not args.tf_max > 0:
             raise InvalidInputError(f"--tf-max must be > 0 seconds, got {args.tf_max}")
+        given["tf_range"] = (tf_min, args.tf_max)
     elif args.tf_min is not None:
         raise InvalidInputError("--tf-min needs --tf-max (a free final time)")
-    return Problem(
-        robot,
-        values("q0"),
-        values("qf"),
-        **constraint_options(args, scale),
-        qd0=values("qd0"),
-        qdf=values("qdf"),
-        qdd0=values("qdd0"),
-        qddf=values("qddf"),
-        tf=args.tf,
-        tf_range=tf_range,
-        terms=1 if args.terms == "auto" else args.terms,  # "auto": solve() runs K = 1, 2, ...
-        samples=DEFAULT_SAMPLES if args.samples is None else args.samples,
-        state_box=getattr(args, "state_box", False),
-        position_limits=not getattr(args, "no_position_limits", False),
-        weights=parse_values(getattr(args, "weights", None), "--weights"),
-        accel_weight=getattr(args, "accel_weight", 0.0),
-        time_weight=getattr(args, "time_weight", 0.0),
-    )
+    if args.tf is not None:
+        given["tf"] = args.tf
+    if getattr(args, "terms", None) is not None:
+        given["terms"] = 1 if args.terms == "auto" else args.terms  # "auto": solve() runs K = 1, 2, ...
+    for key in ("samples", "accel_weight", "time_weight"):
+        if getattr(args, key, None) is not None:
+            given[key] = getattr(args, key)
+    if getattr(args, "state_box", False):
+        given["state_box"] = True
+    if getattr(args, "no_position_limits", False):
+        given["position_limits"] = False
+    if getattr(args, "fixed_base", False):
+        given["fixed_base"] = True
+    weights = parse_values(getattr(args, "weights", None), "--weights")
+    if weights is not None:
+        given["weights"] = weights
+    given.update(constraint_options(args, scale, final_required=not from_file))
+    if from_file:
+        problem, args.file_solver = problem_from_file(args.robot, given, args.joints)
+        return problem
+    if "q0" not in given:
+        raise InvalidInputError("give --q0 (initial joint positions), or a problem file instead of a robot")
+    joints = [j.strip() for j in args.joints.split(",") if j.strip()] if args.joints else None
+    return Problem(robots.load(args.robot, joints=joints), **given)
 
 
 def _limit_option(args: argparse.Namespace, name: str, scale: float) -> object:
@@ -96,7 +101,7 @@ def _timed(spec: str, what: str, size: int | None) -> tuple[float, np.ndarray]:
     return t, values
 
 
-def constraint_options(args: argparse.Namespace, scale: float = 1.0) -> dict:
+def constraint_options(args: argparse.Namespace, scale: float = 1.0, final_required: bool = True) -> dict:
     """Problem keyword arguments of the constraint options; commands without them get {}.
 
     ``scale`` converts user angles to radians (pi/180 with --degrees); torque limits
@@ -146,7 +151,7 @@ def constraint_options(args: argparse.Namespace, scale: float = 1.0) -> dict:
             out["goal"] = FrameTarget(frame, p)
         else:
             out["goal"] = FrameTarget.from_rpy(frame, p, parse_values(rpy, "--goal-rpy") * scale)
-    elif getattr(args, "qf", None) is None and hasattr(args, "goal_position"):
+    elif final_required and getattr(args, "qf", None) is None and hasattr(args, "goal_position"):
         raise InvalidInputError("give --qf (final joint positions) or --frame with --goal-position")
     if getattr(args, "posture", None) is not None:
         out["posture"] = parse_values(args.posture, "--posture") * scale

@@ -45,15 +45,35 @@ def cmd_plan(args: argparse.Namespace) -> int:
             check_html_path(args.html)
     if args.save_problem:
         problem.save(args.save_problem)  # before solving: a failing case can be replayed
+    if args.initial_guess_only:
+        return _initial_guess(problem, args)
+    options = dict(getattr(args, "file_solver", None) or {})
+    options.update(
+        {k: getattr(args, k) for k in ("method", "maxiter", "resample") if getattr(args, k) is not None}
+    )
+    options.update(search)
     with scheduler_client(args.scheduler) as client:
         if client is not None:
-            search["client"] = client
-        result = solve(problem, method=args.method, maxiter=args.maxiter, resample=args.resample, **search)
+            options["client"] = client
+        result = solve(problem, **options)
     accepted = result.success or args.accept_unconverged
     _report("plan", result, accepted, args, save=result.save, summary=result.summary_dict)
     if args.html or args.replay:
         _show_plan(result, args, accepted)
     return EXIT_OK if accepted else EXIT_FAILED
+
+
+def _initial_guess(problem, args: argparse.Namespace) -> int:
+    """plan --initial-guess-only: report (and with --out write) the initial guess, unsolved."""
+    from planner.solvers.dispatch import initial_guess
+
+    result = initial_guess(problem)
+    if args.out:
+        result.save(args.out)
+    print(json.dumps(result.summary_dict()) if args.json else result.summary())
+    if args.out and not args.json:
+        print(f"wrote {args.out}")
+    return EXIT_OK
 
 
 def _show_plan(result, args: argparse.Namespace, accepted: bool) -> None:
@@ -135,10 +155,15 @@ def cmd_mismatch(args: argparse.Namespace) -> int:
 
 
 def cmd_robots(args: argparse.Namespace) -> int:
-    """List the built-in and example-robot-data robot names."""
+    """List the robot names: fixed-base arms first, then floating-base robots, marked."""
     import robots
 
-    print(robots.TWO_LINK_NAME)
+    fixed, floating = [robots.TWO_LINK_NAME], []
     for name in robots.example_robot_names():
+        (floating if robots.has_floating_base(name) else fixed).append(name)
+    for name in fixed:
         print(name)
+    width = max(len(n) for n in floating) if floating else 0
+    for name in floating:
+        print(f"{name:<{width}}  (floating base: plan with --fixed-base to weld it to the world)")
     return EXIT_OK

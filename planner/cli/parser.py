@@ -6,10 +6,32 @@ import argparse
 
 from planner.cli.batch import add_batch_parser
 from planner.cli.commands import EXIT_USAGE, cmd_mismatch, cmd_plan, cmd_plot, cmd_replay, cmd_robots
+from planner.cli.files import add_check_parser, add_export_parser, add_retime_parser
 from planner.cli.search import add_search_arguments, terms_value
 from planner.model.obstacles import CLI_FORMS as CLI_OBSTACLE_FORMS
 
 DESCRIPTION = "plan optimal joint trajectories from the command line."
+PLAN_EPILOG = """examples:
+  fourier-plan plan two-link --q0 0 30 --qf 120 60 --degrees --tf-max 2 --json
+  fourier-plan plan ur5 --q0 0 -1.2 1 -1.4 -1.5 0 --qf 0.6 -1 0.8 -1.2 -1.3 0.3 --tf 2 --out plan.json
+  fourier-plan plan examples/problems/ur5_obstacle.toml --tf 2 --out plan.json
+
+exit codes:
+  0 success
+  1 the plan failed or did not converge (--out is then not written unless --accept-unconverged)
+  2 bad input, reported in one line on stderr
+"""
+
+
+def version() -> str:
+    """The installed package's version (the source tree's when not installed)."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as installed
+
+    try:
+        return installed("fourier-planner")
+    except PackageNotFoundError:  # pragma: no cover - running from a bare source tree
+        return "0.1.0"
 
 
 class _Parser(argparse.ArgumentParser):
@@ -21,9 +43,12 @@ class _Parser(argparse.ArgumentParser):
 
 def add_motion_arguments(p: argparse.ArgumentParser) -> None:
     """Robot, boundary-condition and time options shared by the planning commands."""
-    p.add_argument("robot", help="URDF file path, 'two-link', or an example-robot-data name")
+    p.add_argument(
+        "robot",
+        help="URDF file path, 'two-link', an example-robot-data name, or a problem file (.toml, .json)",
+    )
     p.add_argument("--joints", help="comma-separated joints to plan (default: all but grippers)")
-    p.add_argument("--q0", nargs="+", required=True, metavar="Q", help="initial joint positions")
+    p.add_argument("--q0", nargs="+", metavar="Q", help="initial joint positions (required without a file)")
     p.add_argument("--qf", nargs="+", metavar="Q", help="final joint positions (or give --goal-position)")
     p.add_argument("--qd0", nargs="+", metavar="V", help="initial velocities (default 0)")
     p.add_argument("--qdf", nargs="+", metavar="V", help="final velocities (default 0)")
@@ -35,9 +60,14 @@ def add_motion_arguments(p: argparse.ArgumentParser) -> None:
     time.add_argument("--tf-max", type=float, help="free final time, at most this [s]")
     p.add_argument("--tf-min", type=float, help="with --tf-max: lower bound of the final time [s]")
     p.add_argument(
-        "--terms", type=terms_value, default=2, metavar="K|auto",
+        "--terms", type=terms_value, metavar="K|auto",
         help="Fourier terms per joint (default 2); plan also takes 'auto' (see --max-terms)",
     )  # fmt: skip
+    p.add_argument(
+        "--fixed-base",
+        action="store_true",
+        help="plan a floating-base robot with its base welded to the world",
+    )
     p.add_argument(
         "--samples", type=int, default=None, metavar="N", help="odd number of samples (default 101)"
     )
@@ -72,7 +102,12 @@ def add_constraint_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--goal-position", nargs=3, metavar=("X", "Y", "Z"), help="final frame position [m]; qf free"
     )
-    g.add_argument("--goal-rpy", nargs=3, metavar=("R", "P", "Y"), help="final frame roll, pitch, yaw [rad]")
+    g.add_argument(
+        "--goal-rpy",
+        nargs=3,
+        metavar=("R", "P", "Y"),
+        help="final frame roll, pitch, yaw [rad; degrees with --degrees]",
+    )
     g.add_argument("--posture", nargs="+", metavar="Q", help="preferred final joint positions for a goal")
     g.add_argument("--posture-weight", type=float, metavar="W", help="weight of the posture cost (default 1)")
     g.add_argument(
@@ -144,23 +179,34 @@ def build_parser() -> argparse.ArgumentParser:
     """The fourier-plan argument parser with all subcommands."""
     from planner.solvers.dispatch import METHODS
 
-    parser = _Parser(prog="fourier-plan", description=f"``fourier-plan``: {DESCRIPTION}")
+    parser = _Parser(prog="fourier-plan", description=f"fourier-plan: {DESCRIPTION}")
+    parser.add_argument("--version", action="version", version=f"fourier-plan {version()}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    plan = sub.add_parser("plan", help="plan an optimal point-to-point trajectory")
+    plan = sub.add_parser(
+        "plan", help="plan an optimal point-to-point trajectory", epilog=PLAN_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Plan a point-to-point motion: each joint a quintic plus a Fourier series, torques by "
+        "RNEA, the cost a Simpson integral. Give a robot and --q0/--qf/--tf..., or a problem file "
+        "(docs/problem-files.md) whose values the flags override.",
+    )  # fmt: skip
     add_motion_arguments(plan)
     add_constraint_arguments(plan)
     plan.add_argument("--state-box", action="store_true", help="keep each joint between its q0 and qf")
     plan.add_argument("--no-position-limits", action="store_true", help="ignore URDF position limits")
     plan.add_argument("--weights", nargs="+", metavar="W", help="per-joint effort weights")
-    plan.add_argument("--accel-weight", type=float, default=0.0, help="weight of int |qdd|^2 dt (default 0)")
-    plan.add_argument("--time-weight", type=float, default=0.0, help="cost per second of motion (default 0)")
-    plan.add_argument("--method", default="slsqp", choices=METHODS, help="solver (default slsqp)")
+    plan.add_argument("--accel-weight", type=float, help="weight of int |qdd|^2 dt (default 0)")
+    plan.add_argument("--time-weight", type=float, help="cost per second of motion (default 0)")
+    plan.add_argument("--method", choices=METHODS, help="solver (default slsqp)")
     plan.add_argument("--maxiter", type=int, help="solver iteration limit")
     plan.add_argument(
-        "--resample", type=int, default=0, metavar="R",
+        "--resample", type=int, metavar="R",
         help="if the dense check still fails, re-solve up to R times with the samples doubled",
     )  # fmt: skip
     plan.add_argument("--out", help="write the JSON trajectory file here")
+    plan.add_argument(
+        "--initial-guess-only", action="store_true",
+        help="do not solve: write the initial guess (the cubic) as the trajectory file (with --out)",
+    )  # fmt: skip
     plan.add_argument(
         "--save-problem", metavar="FILE", help="also save the problem (planner.io.load_problem)"
     )
@@ -181,8 +227,11 @@ def build_parser() -> argparse.ArgumentParser:
     add_plot_parser(sub)
     _add_mismatch_parser(sub)
     add_batch_parser(sub, METHODS)
-    rob = sub.add_parser("robots", help="list robot names")
+    rob = sub.add_parser("robots", help="list robot names (fixed-base arms first)")
     rob.set_defaults(func=cmd_robots)
+    add_check_parser(sub)
+    add_export_parser(sub)
+    add_retime_parser(sub)
     return parser
 
 

@@ -9,7 +9,7 @@ back as +inf, so a saved failing case replays exactly.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -20,6 +20,7 @@ from planner._checks import limits as _limits
 from planner._checks import vector as _vector
 from planner._files import inf_for_null, read_json, to_json, write_json_atomic
 from planner.exceptions import InvalidInputError
+from planner.model.objective import IntegralCost, TerminalCost, check_problem_costs, effective_weights
 from planner.model.obstacles import Obstacle, obstacle_from_dict
 from planner.model.targets import FrameTarget, ViaPoint
 
@@ -85,6 +86,14 @@ class Problem:
         posture: preferred final configuration (n,) for a goal problem, or None.
         posture_weight: weight of the posture cost [cost unit / rad^2].
         via_points: ViaPoints (joint values or frame targets at given times).
+        costs: weights of the built-in cost terms by name (effort, energy, jerk, accel,
+            time, posture, terminal; see planner.model.objective); default effort = 1.
+            accel_weight, time_weight and posture_weight are aliases of three of them.
+        terminal_q, terminal_qd: references (n,) of the terminal cost [rad], [rad/s];
+            default the posture (else qf, else q0) and zero.
+        custom_costs: user IntegralCost / TerminalCost terms (Python callables).
+        fixed_base: plan a floating-base robot as if its base were welded to the world
+            at its reference pose (refused otherwise).
 
     After validation the four limit fields hold (n,) arrays, ``inf`` where unlimited.
     """
@@ -118,6 +127,11 @@ class Problem:
     posture: np.ndarray | None = None
     posture_weight: float = 1.0
     via_points: Sequence[ViaPoint] = ()
+    costs: Mapping[str, float] | None = None
+    terminal_q: np.ndarray | None = None
+    terminal_qd: np.ndarray | None = None
+    custom_costs: Sequence[IntegralCost | TerminalCost] = ()
+    fixed_base: bool = False
     _validated: bool = field(default=False, init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -132,6 +146,10 @@ class Problem:
         ]
         fields = ("q0", "qf", "qd0", "qdf", "qdd0", "qddf", "tf", "tf_range", "t0", "terms", "samples")
         fields += ("state_box", "position_limits", "weights", "accel_weight", "time_weight", "check_factor")
+        fields += ("costs", "terminal_q", "terminal_qd", "fixed_base")
+        if p.custom_costs:
+            names = ", ".join(t.name for t in p.custom_costs)
+            raise InvalidInputError(f"a problem with Python cost callables ({names}) cannot be saved as JSON")
         return to_json(
             {
                 "format": PROBLEM_FORMAT,
@@ -162,6 +180,8 @@ class Problem:
             names = ("q0", "qf", "qd0", "qdf", "qdd0", "qddf", "tf", "t0", "terms", "samples", "state_box")
             names += ("position_limits", "weights", "accel_weight", "time_weight", "check_factor")
             fields = {k: doc[k] for k in (*names, "clearance", "posture", "posture_weight")}
+            fields.update({k: doc.get(k) for k in ("costs", "terminal_q", "terminal_qd")})
+            fields["fixed_base"] = bool(doc.get("fixed_base", False))
             fields.update({k: None if doc[k] is None else inf_for_null(doc[k]) for k in LIMIT_FIELDS})
             if doc["tf_range"] is not None:
                 fields["tf_range"] = tuple(inf_for_null(doc["tf_range"]))
@@ -194,6 +214,12 @@ class Problem:
         return self.robot.n
 
     @property
+    def cost_weights(self) -> dict[str, float]:
+        """Weight of every built-in cost term (``costs``, else the alias fields, else the defaults)."""
+        aliases = {k: getattr(self, k) for k in ("accel_weight", "time_weight", "posture_weight")}
+        return effective_weights(self.costs or {}, aliases)
+
+    @property
     def free_time(self) -> bool:
         """True when the final time is a decision variable."""
         return self.tf_range is not None
@@ -206,6 +232,11 @@ class Problem:
     def validate(self) -> None:
         """Convert and check every field; raise InvalidInputError naming the first bad one."""
         n, joints = self.robot.n, self.robot.joints
+        if self.robot.floating_base and not self.fixed_base:
+            raise InvalidInputError(
+                f"robot '{self.robot.name}' has a floating base; the planner would hold it at its reference "
+                "pose: give fixed_base=True (command line --fixed-base) if the base is welded to the world"
+            )
         self.q0 = _vector(self.q0, n, "q0", joints)
         if self.goal is None and self.qf is None:
             raise InvalidInputError("give qf (final joint positions) or goal (an end-effector FrameTarget)")
@@ -265,6 +296,7 @@ class Problem:
         self._validate_limits()
         self._validate_goal()
         self._validate_geometry()
+        check_problem_costs(self)
         self._validated = True
 
     def _validate_limits(self) -> None:

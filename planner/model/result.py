@@ -11,7 +11,8 @@ JSON trajectory file, schema version 1, units radians / seconds / newton metres 
     cost          performance index at the solution (effort: [N^2 m^2 s])
     initial_cost  the cubic initial guess's cost
     success, status, message, method, iterations, evaluations, solve_time_s
-    cost_terms    {name: value}; margins: {constraint: worst margin on the dense grid}
+    cost_terms    {name: weighted value}; cost_terms_unweighted {name: value in the term's
+                  unit}; cost_weights {name: weight}; margins: {constraint: worst margin on the dense grid}
     parameters    closed form: terms K, q0 qd0 qdd0 qf qdf qddf (n each), a b (n x K)
     t             N sample times [s]
     q qd qdd tau  N rows of n values: [rad], [rad/s], [rad/s^2], [N m]
@@ -49,6 +50,7 @@ class Status(str, Enum):
     CONSTRAINT_VIOLATED = "constraint_violated"
     INFEASIBLE = "infeasible"
     FAILED = "failed"
+    INITIAL_GUESS = "initial_guess"
 
     __str__ = str.__str__  # f"{status}" is "success", not "Status.SUCCESS"
     __format__ = str.__format__
@@ -66,6 +68,7 @@ STATUSES = {
     "constraint_violated": "a constraint is violated beyond tolerance on the dense check grid",
     "infeasible": "the solver found no point that satisfies the constraints",
     "failed": "the solver stopped without converging",
+    "initial_guess": "the initial guess, not optimised (plan --initial-guess-only)",
 }
 
 
@@ -110,8 +113,22 @@ class Result:
     cost_terms: dict[str, float] = field(default_factory=dict)
     margins: dict[str, float] = field(default_factory=dict)
     extra: dict = field(default_factory=dict)
+    cost_terms_unweighted: dict[str, float] = field(default_factory=dict)
+    cost_weights: dict[str, float] = field(default_factory=dict)
     cost_by_terms: tuple[TermsStep, ...] = ()
     starts: tuple[StartOutcome, ...] = ()
+
+    def __repr__(self) -> str:
+        """A few lines: status, cost, tf, joints, solve time (no arrays)."""
+        from planner.model.report import short_repr
+
+        return short_repr(self)
+
+    def sample(self, rate: float, robot=None):
+        """The closed form at t0, t0 + 1/rate, ..., tf [s] with RNEA torques (planner.model.export)."""
+        from planner.model.export import sample
+
+        return sample(self, rate, robot)
 
     @property
     def starts_spread(self) -> float:
@@ -134,26 +151,10 @@ class Result:
             raise SolveError(f"plan {self.status}: {self.message}", str(self.status))
 
     def summary(self) -> str:
-        """A few human-readable lines."""
-        lines = [
-            f"robot {self.robot}, joints {', '.join(self.joints)}",
-            f"status {self.status} ({self.message})",
-            f"cost {self.cost:.6g} (cubic guess {self.initial_cost:.6g}), tf {self.tf:.6g} s",
-            f"method {self.method}, {self.nit} iterations, {self.nfev} evaluations, "
-            f"{self.solve_time_s * 1e3:.1f} ms",
-        ]
-        for name, m in self.margins.items():
-            lines.append(f"worst margin {name}: {m:.3g}")
-        if self.cost_by_terms:
-            lines.append("terms=auto:  K          J  status                time [s]")
-            lines += [f"            {r.terms:2d} {r.cost:10.6g}  {r.status:<20s} {r.solve_time_s:9.3f}"
-                      for r in self.cost_by_terms]  # fmt: skip
-        if self.starts:
-            ok = sum(1 for s in self.starts if s.status == "success")
-            lines.append(
-                f"starts: {ok} of {len(self.starts)} succeeded, cost spread {self.starts_spread:.6g}"
-            )
-        return "\n".join(lines)
+        """A few human-readable lines: cost with units, each term, one line per constraint kind."""
+        from planner.model.report import summary
+
+        return summary(self)
 
     def summary_dict(self) -> dict:
         """The one JSON summary of a plan (``fourier-plan plan --json``), JSON-safe."""
@@ -173,6 +174,8 @@ class Result:
                 "solve_time_s": self.solve_time_s,
                 "margins": self.margins,
                 "cost_terms": self.cost_terms,
+                "cost_terms_unweighted": self.cost_terms_unweighted,
+                "cost_weights": self.cost_weights,
                 "cost_by_terms": [r.to_dict() for r in self.cost_by_terms],
                 "starts": [s.to_dict() for s in self.starts],
                 "starts_spread": self.starts_spread if self.starts else None,
@@ -201,6 +204,8 @@ class Result:
                 "evaluations": self.nfev,
                 "solve_time_s": self.solve_time_s,
                 "cost_terms": self.cost_terms,
+                "cost_terms_unweighted": self.cost_terms_unweighted,
+                "cost_weights": self.cost_weights,
                 "margins": self.margins,
                 "parameters": {
                     "terms": tr.fourier_terms,
@@ -259,6 +264,8 @@ class Result:
             qdd=rows("qdd"),
             tau=rows("tau"),
             cost_terms={k: float(v) for k, v in doc.get("cost_terms", {}).items()},
+            cost_terms_unweighted={k: float(v) for k, v in doc.get("cost_terms_unweighted", {}).items()},
+            cost_weights={k: float(v) for k, v in doc.get("cost_weights", {}).items()},
             margins=margins,
             extra=dict(doc.get("extra", {})),
             cost_by_terms=tuple(TermsStep.from_dict(r) for r in doc.get("cost_by_terms") or ()),

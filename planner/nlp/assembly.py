@@ -12,21 +12,50 @@ import numpy as np
 from planner.model.problem import Problem
 from planner.model.targets import ViaPoint
 from planner.nlp.bounds import SampleBounds
-from planner.nlp.costs import Acceleration, Duration, Effort, Posture
+from planner.nlp.costs import (
+    Acceleration,
+    Duration,
+    Effort,
+    Energy,
+    Jerk,
+    Posture,
+    Terminal,
+    UserIntegral,
+    UserTerminal,
+)  # fmt: skip
 from planner.nlp.distances import distance_constraints
 from planner.nlp.equalities import FrameEquality, JointEquality
 from planner.nlp.path import PathConstraint
 
 
 def problem_costs(problem: Problem) -> list:
-    """The cost terms a Problem asks for: effort, plus optional regulariser and time."""
-    costs: list = [Effort(problem.weights)]
-    if problem.accel_weight > 0:
-        costs.append(Acceleration(problem.accel_weight))
-    if problem.time_weight > 0:
-        costs.append(Duration(problem.time_weight))
-    if problem.posture is not None and problem.posture_weight > 0:
-        costs.append(Posture(problem.posture_weight, problem.posture))
+    """The cost terms a Problem asks for: each built-in term with a weight > 0, then the user's.
+
+    Posture needs a preferred
+    posture and terminal its references (default the posture, else qf, else q0; qd 0).
+    """
+    w = problem.cost_weights
+    costs: list = []
+    if w["effort"] > 0:
+        costs.append(Effort(problem.weights, w["effort"]))
+    if w["energy"] > 0:
+        costs.append(Energy(w["energy"]))
+    if w["jerk"] > 0:
+        costs.append(Jerk(w["jerk"]))
+    if w["accel"] > 0:
+        costs.append(Acceleration(w["accel"]))
+    if w["time"] > 0:
+        costs.append(Duration(w["time"]))
+    if problem.posture is not None and w["posture"] > 0:
+        costs.append(Posture(w["posture"], problem.posture))
+    if w["terminal"] > 0:
+        q_ref = next(
+            v for v in (problem.terminal_q, problem.posture, problem.qf, problem.q0) if v is not None
+        )
+        qd_ref = np.zeros(problem.n) if problem.terminal_qd is None else problem.terminal_qd
+        costs.append(Terminal(w["terminal"], q_ref, qd_ref))
+    for term in problem.custom_costs:
+        costs.append(UserIntegral(term) if hasattr(term, "g") else UserTerminal(term))
     return costs
 
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.model.problem import Problem
+from planner.model.problem import LIMIT_FIELDS, Problem
 from planner.model.result import Result, Status
 from planner.nlp.program import NLP
 from planner.solvers.certify import margins, ranked
@@ -45,7 +45,9 @@ def result(problem: Problem, nlp: NLP, ctx: SolveContext, outcome: Outcome, timi
     """The Result of ``outcome`` (x on ``nlp``, the program with any refinement points)."""
     x = np.asarray(outcome.x, dtype=float)
     smp = nlp.evaluate(x, derivatives=False)
-    cost_terms = {c.name: c.value(nlp, smp) for c in ctx.costs}
+    unweighted = {c.name: c.unweighted(nlp, smp) for c in ctx.costs}
+    weights = {c.name: float(c.weight) for c in ctx.costs}
+    cost_terms = {name: weights[name] * value for name, value in unweighted.items()}
     worst = margins(nlp, x, ctx.constraints, ctx.equalities)
     status, message = final_status(outcome, ranked(nlp, x, ctx.constraints, ctx.equalities))
     extra: dict = {"constraint_points_added": int(nlp.extra_s.size)}
@@ -72,12 +74,17 @@ def result(problem: Problem, nlp: NLP, ctx: SolveContext, outcome: Outcome, timi
         cost_terms=cost_terms,
         margins=worst,
         extra=extra,
+        cost_terms_unweighted=unweighted,
+        cost_weights=weights,
     )
 
 
 def _extra(problem: Problem, nlp: NLP, constraints: list) -> dict:
     """What the replay/plot tools and the user need besides the trajectory (see planner.viz.overlays)."""
-    extra: dict = {}
+    extra: dict = {"limits": {k: getattr(problem, k) for k in LIMIT_FIELDS}}
+    extra["tolerances"] = {c.name: c.tolerance for c in constraints}
+    if problem.fixed_base:
+        extra["fixed_base"] = True
     if nlp.problem.samples != problem.samples:
         extra["samples"] = nlp.problem.samples
     if problem.obstacles:

@@ -114,10 +114,32 @@ def solve(
         unmet = unmet_equalities(nlp, equalities, guess)  # IK failed: is the goal reachable at all?
     if unmet is not None:
         outcome = unmet
+    elif nlp.nx == 0:  # K = 0 with both boundary accelerations fixed: the quintic is unique
+        message = "nothing to optimise: the boundary conditions fix the trajectory"
+        outcome = Outcome(guess, Status.SUCCESS, message)
     else:
         outcome, nlp = _solve_certified(nlp, ctx)
     elapsed = time.perf_counter() - start
     return result(problem, nlp, ctx, outcome, Timing(initial_cost, elapsed))
+
+
+def initial_guess(problem: Problem) -> Result:
+    """The Result of the initial guess (the cubic, or the quintic the fixed accelerations make), unsolved.
+
+    Its status is "initial_guess"; margins and the dense check are those of the guess.
+    """
+    nlp = NLP(problem)
+    costs = problem_costs(problem)
+    ctx = SolveContext(costs, problem_constraints(problem), problem_equalities(problem),
+                       Options("initial guess"), 1.0, nlp.initial_guess())  # fmt: skip
+    initial_cost = sum(c.value(nlp, nlp.evaluate(ctx.guess)) for c in costs)
+    message = "the initial guess, not optimised"
+    out = result(
+        problem, nlp, ctx, Outcome(ctx.guess, Status.INITIAL_GUESS, message), Timing(initial_cost, 0.0)
+    )
+    if out.status == Status.CONSTRAINT_VIOLATED:  # keep the status; say what it violates
+        out.status, out.message = Status.INITIAL_GUESS, f"{message}; {out.message}"
+    return out
 
 
 def check_options(method: str, maxiter: object, tol: object, refine: object, resample: object) -> Options:
