@@ -93,7 +93,7 @@ def limit_problem(result, robot, duration: float, limits: dict):
         samples = 101
     return Problem(
         robot, traj.q0, traj.qf, qd0=traj.qd0, qdf=traj.qdf,  # accelerations free: x carries them
-        tf=traj.tf, t0=traj.t0, terms=traj.terms, samples=samples, position_limits=False, **limits,
+        tf=traj.tf, t0=traj.t0, terms=traj.fourier_terms, samples=samples, position_limits=False, **limits,
     ), traj  # fmt: skip
 
 
