@@ -20,6 +20,7 @@ __all__ = [
     "PROBLEM_FORMAT",
     "VERSION",
     "atomic_path",
+    "export",
     "load_document",
     "load_problem",
     "load_result",
@@ -33,6 +34,13 @@ __all__ = [
     "write_json_atomic",
     "write_text_atomic",
 ]
+
+
+def export(result: Result, path: str | Path, rate: float, fmt: str | None = None, robot=None):
+    """Sample ``result`` at ``rate`` [Hz] and write csv, npz or ros YAML (:mod:`planner.model.export`)."""
+    from planner.model.export import export as _export
+
+    return _export(result, path, rate, fmt=fmt, robot=robot)
 
 
 def result_to_dict(result: Result) -> dict:

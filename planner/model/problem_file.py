@@ -1,23 +1,8 @@
 """Problem files: one TOML (or JSON) document holds a whole planning problem.
 
-The document's keys match :class:`planner.Problem`'s fields (see docs/problem-files.md)::
-
-    robot = "ur5"            # required; joints = [...], fixed_base = true optional
-    degrees = true           # q/qd/qdd values, rpy, velocity/accel/jerk limits in degrees
-    q0 = [0, -70, 60, -80, -90, 0]
-    qf = [35, -60, 45, -70, -75, 15]
-    tf = 2.0                 # or tf_max = 3.0 (+ tf_min): a free final time
-    [limits]                 # position, torque, velocity, accel, jerk
-    torque = true            # true (URDF) / false / a number / one per joint
-    [costs]                  # weights of effort, energy, jerk, accel, time, posture, terminal
-    effort = 1.0
-    [[obstacles]]            # the obstacle schema of docs/constraints.md
-    type = "sphere"
-    center = [0.4, 0.1, 0.5]
-    radius = 0.1
-    [goal]                   # frame, position [m], rpy
-    [[via]]                  # time, then q or position (+ frame)
-    [solver]                 # maxiter, tol, refine, resample
+The document's keys match :class:`planner.Problem`'s fields, with tables ``[limits]``,
+``[costs]``, ``[[obstacles]]``, ``[goal]``, ``[[via]]`` and ``[solver]``; the format and
+every key are in docs/problem-files.md, examples in examples/problems/.
 
 Every error is one line naming the key path (``limits.velocity``), the value found
 and what is allowed; an unknown key gets the closest valid one suggested.

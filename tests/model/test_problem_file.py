@@ -1,5 +1,6 @@
 """Problem files (TOML/JSON): every error class names its key path, random documents, the shipped examples."""
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -42,7 +43,7 @@ BASE = {"robot": "two-link", "degrees": True, "q0": [0, 30], "qf": [120, 60], "t
         ({"costs": {"effort": -1}}, "costs.effort = -1: must be a finite number >= 0"),
         (
             {"obstacles": [{"type": "sphere", "center": [1, 2, 3]}]},
-            "obstacles[0]: sphere obstacle lacks radius",
+            "obstacles[0]: obstacle (sphere) lacks radius",
         ),
         ({"goal": {"frame": "tip"}}, "missing key 'goal.position'"),
         (
@@ -54,7 +55,7 @@ BASE = {"robot": "two-link", "degrees": True, "q0": [0, 30], "qf": [120, 60], "t
         ({"solver": {"maxiters": 10}}, "unknown key 'solver.maxiters' (did you mean 'maxiter'?)"),
         ({"robot": "nobot"}, "unknown robot 'nobot'"),
         ({"robot": 3}, "robot = 3: must be a robot name or URDF path"),
-        ({"qd0": [1e4, 0]}, "qd0"),  # Problem's own range checks still name the field
+        ({"qd0": [1e4, 0], "limits": {"velocity": 90}}, "qd0[0] = 174.533 rad/s for joint 'joint1' exceeds"),
     ],
 )
 def test_every_error_names_the_key_and_what_is_allowed(change, message):
@@ -155,9 +156,9 @@ def test_check_command_error_is_one_line_exit_2(tmp_path, capsys):
 def test_plan_takes_a_problem_file_and_flags_override_it(tmp_path, capsys):
     path = ROOT / "examples/problems/example1_unconstrained.toml"
     assert main(["plan", str(path), "--json"]) == 0
-    assert '"cost": 97.49' in capsys.readouterr().out
+    assert json.loads(capsys.readouterr().out)["cost"] == pytest.approx(97.49, abs=0.01)
     assert main(["plan", str(path), "--tf-max", "2", "--json"]) == 0
-    assert '"tf": 2.0' in capsys.readouterr().out
+    assert json.loads(capsys.readouterr().out)["tf"] == pytest.approx(2.0)
     saved = tmp_path / "saved.json"
     assert main(["plan", str(path), "--terms", "1", "--save-problem", str(saved), "--json"]) == 0
     first = capsys.readouterr().out
