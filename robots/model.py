@@ -128,7 +128,7 @@ class Robot:
 
     @property
     def floating_base(self) -> bool:
-        """True when the full model hangs from a free-flyer or planar root joint (a legged or mobile robot)."""
+        """True when the full model hangs from a free-flyer or planar root joint (legged, mobile)."""
         model = self.full_model
         return any(
             model.parents[j] == 0

@@ -110,7 +110,8 @@ def cmd_export(args: argparse.Namespace) -> int:
     result = Result.load(args.trajectory)
     samples = export(result, args.out, args.rate, fmt=fmt, robot=args.robot)
     print(
-        f"wrote {args.out}: {len(samples)} rows at {args.rate:g} Hz, t = {samples.t[0]:g}..{samples.t[-1]:g} s"
+        f"wrote {args.out}: {len(samples)} rows at {args.rate:g} Hz, "
+        f"t = {samples.t[0]:g}..{samples.t[-1]:g} s"
     )
     return EXIT_OK
 

@@ -39,7 +39,7 @@ def read_spec(path: str):
 
 
 def problem_from_file(path: str, overrides: dict, joints: str | None = None) -> tuple[object, dict]:
-    """(Problem, solver options) of a problem file with ``overrides`` (Problem keyword arguments, SI) applied."""
+    """(Problem, solver options) of a problem file with ``overrides`` (Problem kwargs, SI) applied."""
     spec = read_spec(path)
     if joints:
         names = [j.strip() for j in joints.split(",") if j.strip()]

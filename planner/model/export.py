@@ -101,7 +101,8 @@ def resolve_robot(result: Result, robot: Robot | str | None = None) -> Robot:
         robot = robots.load(spec, joints=list(result.joints))
     if tuple(robot.joints) != tuple(result.joints):
         raise InvalidInputError(
-            f"robot joints ({', '.join(robot.joints)}) differ from the trajectory's ({', '.join(result.joints)})"
+            f"robot joints ({', '.join(robot.joints)}) differ from the trajectory's "
+            f"({', '.join(result.joints)})"
         )
     return robot
 

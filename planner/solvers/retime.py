@@ -177,8 +177,10 @@ def retime(result, tf: float | None = None, to_limits: bool = False, robot=None,
     if violated:
         message += "; " + "; ".join(violated)
     return Result(
-        robot=result.robot, joints=result.joints, trajectory=traj, cost=effort, initial_cost=result.initial_cost,
-        success=not violated, status=Status.CONSTRAINT_VIOLATED if violated else Status.SUCCESS, message=message,
+        robot=result.robot, joints=result.joints, trajectory=traj, cost=effort,
+        initial_cost=result.initial_cost,
+        success=not violated, status=Status.CONSTRAINT_VIOLATED if violated else Status.SUCCESS,
+        message=message,
         method="retime", nit=0, nfev=0, solve_time_s=clock.perf_counter() - start, x=x,
         t=smp.t, q=smp.q, qd=smp.qd, qdd=smp.qdd, tau=smp.tau,
         cost_terms={"effort": effort}, margins=margins, extra=extra,

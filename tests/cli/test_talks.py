@@ -73,7 +73,7 @@ def test_robots_lists_fixed_base_arms_first_and_marks_floating_ones(capsys):
 def test_floating_base_is_refused_unless_welded():
     robot = robots.load("anymal")
     q0 = np.zeros(robot.n)
-    with pytest.raises(InvalidInputError, match="floating base.*fixed_base=True"):
+    with pytest.raises(InvalidInputError, match=r"floating base.*fixed_base=True"):
         Problem(robot, q0, q0 + 0.1, position_limits=False)
     problem = Problem(robot, q0, q0 + 0.1, position_limits=False, fixed_base=True)
     assert problem.fixed_base

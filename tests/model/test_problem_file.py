@@ -1,5 +1,7 @@
+# ruff: noqa: E501 - long expected error messages read better unbroken
 """Problem files (TOML/JSON): every error class names its key path, random documents, the shipped examples."""
 
+import contextlib
 import json
 from pathlib import Path
 
@@ -110,10 +112,8 @@ def test_random_documents_raise_only_invalid_input(doc, with_base):
     if with_base:
         doc = {**BASE, **doc}
         doc["robot"] = "two-link"
-    try:
+    with contextlib.suppress(InvalidInputError):
         parse_problem(doc, "random.toml").build()
-    except InvalidInputError:
-        pass
 
 
 @settings(max_examples=150, deadline=None)
@@ -123,10 +123,8 @@ def test_random_documents_raise_only_invalid_input(doc, with_base):
                                      "rpy", "maxiter", "tol", "refine"]), VALUES, max_size=4),
 )  # fmt: skip
 def test_random_tables_raise_only_invalid_input(table, content):
-    try:
+    with contextlib.suppress(InvalidInputError):
         parse_problem({**BASE, table: content}, "random.toml").build()
-    except InvalidInputError:
-        pass
 
 
 @pytest.mark.parametrize("path", EXAMPLES, ids=[p.stem for p in EXAMPLES])

@@ -109,7 +109,7 @@ def test_old_weight_fields_are_aliases_of_costs():
     b = Problem(robot, [0.0, 0.5], [2.0, 1.0], costs={"accel": 0.5, "time": 2.0})
     assert a.cost_weights == b.cost_weights
     assert b.accel_weight == 0.5 and b.time_weight == 2.0
-    with pytest.raises(InvalidInputError, match="accel_weight = 0.1 and costs.accel = 0.5 disagree"):
+    with pytest.raises(InvalidInputError, match=r"accel_weight = 0.1 and costs.accel = 0.5 disagree"):
         Problem(robot, [0.0, 0.5], [2.0, 1.0], accel_weight=0.1, costs={"accel": 0.5})
     with pytest.raises(InvalidInputError, match=r"unknown cost term 'efort' \(did you mean 'effort'\?\)"):
         Problem(robot, [0.0, 0.5], [2.0, 1.0], costs={"efort": 1.0})

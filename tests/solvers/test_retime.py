@@ -1,4 +1,4 @@
-"""Retiming: the same path at another duration (exact time scaling), or at the shortest one the limits allow."""
+"""Retiming: the same path at another duration (exact time scaling), or the shortest the limits allow."""
 
 import json
 
@@ -67,7 +67,7 @@ def test_to_limits_ends_with_one_limit_active(plan, limits, active):
     fast = retime(result, to_limits=True, limits=limits)
     assert fast.success, fast.message
     assert fast.extra["retimed"]["active_limit"] == active
-    bound = np.atleast_1d(np.asarray(list(limits.values())[0], dtype=float)).max()
+    bound = np.atleast_1d(np.asarray(next(iter(limits.values())), dtype=float)).max()
     assert abs(fast.margins[active]) <= 1e-6 * bound
     for name, margin in fast.margins.items():
         assert margin >= -1e-9, name

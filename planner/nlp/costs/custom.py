@@ -157,7 +157,8 @@ class UserTerminal(CostTerm):
                 )
             except Exception as exc:
                 raise InvalidInputError(
-                    f"cost '{self.name}': gradient must return (df/dq (n,), df/dqd (n,), df/dtf), failed: {exc!r}"
+                    f"cost '{self.name}': gradient must return (df/dq (n,), df/dqd (n,), df/dtf), "
+                    f"failed: {exc!r}"
                 ) from None
         else:
             gq, gqd = np.zeros_like(q), np.zeros_like(qd)
