@@ -98,7 +98,7 @@ def test_console_script_is_installed():
         (["plan", "two-link", "--q0", "0", "x", "--qf", "1", "2"], "'x' is not a number"),
         (["plan", *EXAMPLE1, "--method", "simplex"], "invalid choice: 'simplex'"),
         (["plan", *EXAMPLE1, "--tf-max", "-2"], "--tf-max must be > 0"),
-        (["plan", "two-link", "--qf", "1", "2"], "the following arguments are required: --q0"),
+        (["plan", "two-link", "--qf", "1", "2"], "give --q0 (initial joint positions), or a problem file"),
     ],
 )  # fmt: skip
 def test_bad_input_is_one_line_and_exit_2(run, args, message):
