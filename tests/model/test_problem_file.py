@@ -135,6 +135,8 @@ def test_each_shipped_example_solves(path):
     if path.stem.startswith("example1"):
         expected = {"cubic": 387.49, "state_constrained": 336.74, "unconstrained": 97.49, "free_time": 12.19}
         assert result.cost == pytest.approx(expected[path.stem.removeprefix("example1_")], abs=0.01)
+    if path.stem == "panda_goal":  # an honest torque-limit case: the joint-2 limit binds
+        assert result.margins["torque_limits"] < 1e-3 and result.margins["goal_position"] > -1e-6
 
 
 def test_check_command(capsys):
