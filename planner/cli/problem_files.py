@@ -35,7 +35,29 @@ def read_spec(path: str):
             return ProblemSpec(
                 robot.source or robot.name, list(robot.joints), fields, source=path, loaded=robot
             )
-    return read_problem_file(path)
+    spec = read_problem_file(path)
+    _check_method(spec)
+    return spec
+
+
+def _check_method(spec) -> None:
+    """The file's ``method`` must name a solver: one line with the key, the value and the choices."""
+    import difflib
+    import json
+
+    from planner.solvers.dispatch import METHODS
+
+    method = spec.solver.get("method")
+    names = {m.lower(): m for m in METHODS}
+    if method is None or method.lower() in names:
+        if method is not None:
+            spec.solver["method"] = names[method.lower()]
+        return
+    close = difflib.get_close_matches(method.lower(), list(names), n=1, cutoff=0.6)
+    hint = f" (did you mean '{names[close[0]]}'?)" if close else ""
+    raise InvalidInputError(
+        f"{spec.source}: method = {json.dumps(method)}: must be one of {', '.join(METHODS)}{hint}"
+    )
 
 
 def problem_from_file(path: str, overrides: dict, joints: str | None = None) -> tuple[object, dict]:

@@ -153,6 +153,17 @@ def test_check_command_error_is_one_line_exit_2(tmp_path, capsys):
     assert err.count("\n") == 1 and "limits.velocity" in err and "must be true (URDF)" in err
 
 
+def test_unknown_method_names_the_key_and_suggests(tmp_path, capsys):
+    path = tmp_path / "p.toml"
+    path.write_text('robot = "two-link"\nq0 = [0, 0]\nqf = [1, 1]\nmethod = "slsq"\n')
+    for command in ("check", "plan"):
+        assert main([command, str(path)]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1
+        assert 'method = "slsq": must be one of ' in err and "slsqp" in err and "nelder-mead" in err
+        assert "(did you mean 'slsqp'?)" in err
+
+
 def test_plan_takes_a_problem_file_and_flags_override_it(tmp_path, capsys):
     path = ROOT / "examples/problems/example1_unconstrained.toml"
     assert main(["plan", str(path), "--json"]) == 0
