@@ -21,6 +21,13 @@ exit codes:
   1 the plan failed or did not converge (--out is then not written unless --accept-unconverged)
   2 bad input, reported in one line on stderr
 """
+TOP_EPILOG = """Run 'fourier-plan COMMAND --help' for a command's options. Examples:
+  fourier-plan plan two-link --q0 0 30 --qf 120 60 --degrees --out plan.json
+  fourier-plan check examples/problems/panda_goal.toml
+  fourier-plan export plan.json --rate 500 --out plan.csv
+
+exit codes: 0 success, 1 the plan failed or did not converge, 2 bad input (one line on stderr)
+"""
 
 
 def version() -> str:
@@ -179,8 +186,12 @@ def build_parser() -> argparse.ArgumentParser:
     """The fourier-plan argument parser with all subcommands."""
     from planner.solvers.dispatch import METHODS
 
-    parser = _Parser(prog="fourier-plan", description=f"fourier-plan: {DESCRIPTION}")
-    parser.add_argument("--version", action="version", version=f"fourier-plan {version()}")
+    parser = _Parser(
+        prog="fourier-plan", description=f"fourier-plan: {DESCRIPTION}", epilog=TOP_EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )  # fmt: skip
+    parser.add_argument("--version", action="version", version=f"fourier-plan {version()}",
+                        help="print the version and exit")  # fmt: skip
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     plan = sub.add_parser(
         "plan", help="plan an optimal point-to-point trajectory", epilog=PLAN_EPILOG,

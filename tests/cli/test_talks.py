@@ -41,6 +41,7 @@ def test_top_level_help_is_plain(capsys):
         main(["--help"])
     text = capsys.readouterr().out
     assert "``" not in text and "check" in text and "export" in text and "retime" in text
+    assert "exit codes: 0 success, 1 " in text and "print the version and exit" in text
 
 
 def test_summary_has_units_and_shows_met_margins():
