@@ -47,6 +47,7 @@ bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_example1.py
 	$(BIN)/python -m benchmarks.bench_constraints
 	$(BIN)/python benchmarks/bench_mismatch.py
+	$(BIN)/python benchmarks/bench_min_time.py
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache .ruff_cache

@@ -1,5 +1,7 @@
 """Examples run as tests: they must keep working as the README says."""
 
+import json
+import os
 import re
 import subprocess
 import sys
@@ -45,3 +47,17 @@ def test_import_planner_keeps_heavy_optional_packages_out():
     proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.strip() == "[]"  # plotting and replay are imported where they are used
+
+
+def test_min_time_benchmark_smoke(tmp_path):
+    out = tmp_path / "min_time.json"
+    args = ["benchmarks/bench_min_time.py", "--max-terms", "1", "--samples", "51", "--out", str(out)]
+    proc = subprocess.run(
+        [sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=300,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads(out.read_text())
+    assert [row["terms"] for row in doc["rows"]] == [0, 1] and "platform" in doc["machine"]
+    t_star = doc["case"]["exact_min_time_s"]
+    assert all(row["status"] == "success" and t_star < row["tf"] < 1.1 * t_star for row in doc["rows"])
