@@ -15,6 +15,7 @@ from planner.exceptions import InvalidInputError, PlannerError, RobotLoadError, 
 
 if TYPE_CHECKING:
     from planner.model.basis import Trajectory
+    from planner.model.objective import IntegralCost, TerminalCost
     from planner.model.obstacles import Box, Capsule, Sphere
     from planner.model.problem import Problem
     from planner.model.result import Result, Status
@@ -24,6 +25,8 @@ if TYPE_CHECKING:
 
 _LAZY = {
     "Trajectory": "planner.model.basis",
+    "IntegralCost": "planner.model.objective",
+    "TerminalCost": "planner.model.objective",
     "Box": "planner.model.obstacles",
     "Capsule": "planner.model.obstacles",
     "Sphere": "planner.model.obstacles",
@@ -42,6 +45,7 @@ __all__ = [
     "Box",
     "Capsule",
     "FrameTarget",
+    "IntegralCost",
     "InvalidInputError",
     "PlannerError",
     "Problem",
@@ -50,6 +54,7 @@ __all__ = [
     "SolveError",
     "Sphere",
     "Status",
+    "TerminalCost",
     "Trajectory",
     "ViaPoint",
     "batch",

@@ -4,9 +4,8 @@ import numpy as np
 import pytest
 
 import robots
-from planner import Problem, solve
+from planner import IntegralCost, Problem, TerminalCost, solve
 from planner.exceptions import InvalidInputError
-from planner.model.objective import IntegralCost, TerminalCost
 from planner.nlp.costs import (
     Acceleration,
     Duration,
@@ -129,3 +128,17 @@ def test_minimum_time_with_torque_limits_beats_the_effort_plan_at_the_limits():
     # the dense check's worst torque margin is ~0: some joint rides its limit
     assert abs(fastest.margins["torque_limits"]) <= 1e-6 * max(limits)
     assert fastest.cost_terms == {"time": pytest.approx(fastest.tf)}
+
+
+def test_user_terms_solve_like_the_builtin_effort():
+    robot = robots.load("two-link")
+    q0, qf = np.deg2rad([0.0, 30.0]), np.deg2rad([120.0, 60.0])
+    effort = IntegralCost(lambda t, q, qd, qdd, tau: (tau**2).sum(axis=1), name="my_effort")
+    nothing = TerminalCost(lambda q, qd, tf: 0.0 * tf, weight=2.0, name="zero")
+    problem = Problem(robot, q0, qf, tf=1.0, costs={"effort": 0.0}, custom_costs=[effort, nothing])
+    res = solve(problem)  # finite-difference partials of the callables, chained exactly
+    assert res.success, res.message
+    assert res.cost == pytest.approx(97.49, abs=0.01)  # the paper's unconstrained case, our optimum
+    assert set(res.cost_terms) == {"my_effort", "zero"} and res.cost_weights["zero"] == 2.0
+    with pytest.raises(InvalidInputError, match="cannot be saved as JSON"):
+        problem.to_dict()
