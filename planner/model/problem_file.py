@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from planner.exceptions import InvalidInputError
+from planner.model.objective import ALIASES
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -145,12 +146,13 @@ class ProblemSpec:
             fields.pop("tf_range", None)
         if "tf_range" in overrides and "tf" not in overrides:
             fields.pop("tf", None)
-        fields.update(overrides)
+        costs = dict(fields.get("costs") or {})
+        for alias in (a for a, (key, _) in ALIASES.items() if a in overrides and key in costs):
+            costs[ALIASES[alias][0]] = overrides.pop(alias)  # --accel-weight replaces costs.accel
+            fields.pop(alias, None)
+        fields.update({"costs": costs} if costs else {}, **overrides)
         try:
-            if robot is None:
-                robot = (
-                    self.loaded if self.loaded is not None else robots.load(self.robot, joints=self.joints)
-                )
+            robot = robot or self.loaded or robots.load(self.robot, joints=self.joints)
             return Problem(robot, **fields)
         except InvalidInputError as exc:
             raise type(exc)(f"{self.source}: {exc}") from None

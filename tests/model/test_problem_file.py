@@ -85,6 +85,16 @@ def test_degrees_are_converted_and_overrides_win():
     assert problem.tf_range == (0.01, 2.0) and problem.tf == 2.0
 
 
+def test_weight_flags_override_the_files_costs(tmp_path, capsys):
+    spec = parse_problem({**BASE, "accel_weight": 0.5, "costs": {"accel": 0.5, "time": 2.0}})
+    weights = spec.build({"accel_weight": 0.1, "time_weight": 0.0}).cost_weights
+    assert weights["accel"] == 0.1 and weights["time"] == 0.0 and weights["effort"] == 1.0
+    path = tmp_path / "p.toml"
+    path.write_text('robot = "two-link"\nq0 = [0, 0]\nqf = [1, 1]\n[costs]\naccel = 0.5\n')
+    assert main(["plan", str(path), "--accel-weight", "0.1", "--initial-guess-only", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["cost_weights"]["accel"] == 0.1
+
+
 def test_malformed_files(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text("robot = ")
