@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import robots
-from planner import IntegralCost, Problem, TerminalCost, solve
+from planner import FrameTarget, IntegralCost, Problem, TerminalCost, solve
 from planner.exceptions import InvalidInputError
 from planner.nlp.costs import (
     Acceleration,
@@ -142,3 +142,24 @@ def test_user_terms_solve_like_the_builtin_effort():
     assert set(res.cost_terms) == {"my_effort", "zero"} and res.cost_weights["zero"] == 2.0
     with pytest.raises(InvalidInputError, match="cannot be saved as JSON"):
         problem.to_dict()
+
+
+@pytest.mark.parametrize("free_tf", [False, True], ids=["fixed tf", "free tf"])
+@pytest.mark.parametrize("name", ["effort", "energy", "jerk", "accel", "time", "posture", "terminal"])
+def test_gauss_newton_models_are_psd_and_exact_for_linear_squares(name, free_tf):
+    robot = robots.load("two-link")
+    kwargs = dict(tf=1.3, tf_range=(1.0, 3.0)) if free_tf else dict(tf=1.5)
+    goal = FrameTarget("tip", [0.2, 0.5, 0.0])  # a free final configuration: posture/terminal move
+    problem = Problem(robot, [0.0, 0.5], goal=goal, posture=[0.3, 0.3], terms=2, samples=21, **kwargs)
+    nlp = NLP(problem)
+    x = nlp.initial_guess() + 0.2 * np.random.default_rng(5).normal(size=nlp.nx)
+    if free_tf:
+        x[-1] = 1.3
+    term = TERMS[name](problem.n)
+    model = term.gauss_newton(nlp, nlp.evaluate(x))
+    assert model.shape == (nlp.nx, nlp.nx)
+    np.testing.assert_allclose(model, model.T, atol=1e-9 * max(1.0, np.abs(model).max()))
+    assert np.linalg.eigvalsh(model).min() >= -1e-9 * max(1.0, np.abs(model).max())
+    if name in ("jerk", "accel", "posture", "terminal") and not free_tf:  # quantities linear in x
+        hessian = fd_jacobian(lambda y: term.gradient(nlp, nlp.evaluate(y)), x, h=1e-4)
+        np.testing.assert_allclose(model, hessian, atol=1e-6 * max(1.0, np.abs(hessian).max()))

@@ -7,6 +7,12 @@ decision vector (chained through the basis matrices and the RNEA derivatives), a
 ``value``/``gradient`` multiply both by the weight. Integrals use the NLP's composite
 Simpson rule on the sample grid; with a free final time the quadrature length T also
 depends on tf, which :func:`integral` adds.
+
+``gauss_newton(nlp, smp)`` is a positive semi-definite model (nx, nx) of the weighted
+term's Hessian for Newton-type solvers: 2 J_r^T J_r for the least-squares terms (effort,
+jerk, accel, posture, terminal; exact for the last four at a fixed final time, where
+their quantities are linear in x), the curvature of the smoothed |p| for energy, and
+zero for time (linear) and for user callables (no model).
 """
 
 from __future__ import annotations
@@ -28,6 +34,22 @@ def integral(nlp: NLP, smp: Samples, f: np.ndarray, df: np.ndarray) -> tuple[flo
     if nlp.free_time:  # the integral's length T also depends on tf
         grad[-1] += nlp.weights @ f
     return value, grad
+
+
+def squares_hessian(nlp: NLP, smp: Samples, value: np.ndarray, jac: np.ndarray, weights=None) -> np.ndarray:
+    """2 J_r^T J_r (nx, nx) for the residuals r_ji = sqrt(T W_j w_i) value_ji (W: Simpson weights).
+
+    ``value`` (N, n) and its Jacobian ``jac`` (N, n, nx); with a free final time r also
+    depends on tf through sqrt(T), adding r / (2 T) to the last column.
+    """
+    T = smp.duration
+    w = np.ones(value.shape[1]) if weights is None else np.asarray(weights, dtype=float)
+    root = np.sqrt(T * nlp.weights)[:, None] * np.sqrt(w)[None, :]
+    jr = root[:, :, None] * jac
+    if nlp.free_time:
+        jr[:, :, -1] += (0.5 / T) * root * value
+    R = jr.reshape(-1, jac.shape[2])
+    return 2.0 * (R.T @ R)
 
 
 class CostTerm:
@@ -56,6 +78,13 @@ class CostTerm:
         """d value / dx (nx,)."""
         return self.weight * self.unweighted_gradient(nlp, smp)
 
+    def gauss_newton(self, nlp: NLP, smp: Samples) -> np.ndarray:
+        """A positive semi-definite model (nx, nx) of d^2 value / dx^2 (module docstring)."""
+        return self.weight * self._curvature(nlp, smp)
+
+    def _curvature(self, nlp: NLP, smp: Samples) -> np.ndarray:
+        return np.zeros((nlp.nx, nlp.nx))  # linear (time) or unknown (user callables)
+
 
 @dataclass(frozen=True)
 class Effort(CostTerm):
@@ -73,6 +102,9 @@ class Effort(CostTerm):
             return nlp.integrate(f, smp.duration), None
         df = 2.0 * np.einsum("jr,jrx->jx", smp.tau * w, smp.dtau)
         return integral(nlp, smp, f, df)
+
+    def _curvature(self, nlp, smp):
+        return squares_hessian(nlp, smp, smp.tau, smp.dtau, self.joint_weights)
 
 
 @dataclass(frozen=True)
@@ -101,6 +133,14 @@ class Energy(CostTerm):
         dp = smp.qd[:, :, None] * smp.dtau + smp.tau[:, :, None] * smp.dqd
         return integral(nlp, smp, f, np.einsum("jr,jrx->jx", slope, dp))
 
+    def _curvature(self, nlp, smp):
+        """sum_j T W_j h_j dp_j^T dp_j with h = d^2 / (p^2 + d^2)^(3/2) >= 0, the smoothed |p|''."""
+        d, p = self.smoothing, smp.tau * smp.qd
+        h = d**2 / np.sqrt(p**2 + d**2) ** 3
+        dp = smp.qd[:, :, None] * smp.dtau + smp.tau[:, :, None] * smp.dqd
+        R = (np.sqrt(smp.duration * nlp.weights[:, None] * h)[:, :, None] * dp).reshape(-1, nlp.nx)
+        return R.T @ R
+
 
 @dataclass(frozen=True)
 class Jerk(CostTerm):
@@ -115,6 +155,9 @@ class Jerk(CostTerm):
         if not gradient:
             return nlp.integrate(f, smp.duration), None
         return integral(nlp, smp, f, 2.0 * np.einsum("jr,jrx->jx", smp.qddd, smp.dqddd))
+
+    def _curvature(self, nlp, smp):
+        return squares_hessian(nlp, smp, smp.qddd, smp.dqddd)
 
 
 @dataclass(frozen=True)
@@ -135,6 +178,9 @@ class Acceleration(CostTerm):
         if not gradient:
             return nlp.integrate(f, smp.duration), None
         return integral(nlp, smp, f, 2.0 * np.einsum("jr,jrx->jx", smp.qdd, smp.dqdd))
+
+    def _curvature(self, nlp, smp):
+        return squares_hessian(nlp, smp, smp.qdd, smp.dqdd)
 
 
 @dataclass(frozen=True)
@@ -166,6 +212,9 @@ class Posture(CostTerm):
         value = float(d @ d)
         return value, (2.0 * d @ smp.dq[-1] if gradient else None)
 
+    def _curvature(self, nlp, smp):
+        return 2.0 * smp.dq[-1].T @ smp.dq[-1]
+
 
 @dataclass(frozen=True)
 class Terminal(CostTerm):
@@ -188,3 +237,6 @@ class Terminal(CostTerm):
         if not gradient:
             return value, None
         return value, 2.0 * (dq @ smp.dq[-1] + dv @ smp.dqd[-1])
+
+    def _curvature(self, nlp, smp):
+        return 2.0 * (smp.dq[-1].T @ smp.dq[-1] + smp.dqd[-1].T @ smp.dqd[-1])
