@@ -28,7 +28,14 @@ $(PEERS_STAMP):
 	$(PEERS_VENV)/bin/python -m pip install --quiet "pin==4.0.0" "crocoddyl==3.2.1"
 	touch $(PEERS_STAMP)
 
-demo: $(STAMP)
+DEMO_STAMP := $(VENV)/.demo-installed
+
+# The demo needs the runtime and the viz extra only (no test or benchmark tools).
+$(DEMO_STAMP): pyproject.toml | $(BIN)/python
+	$(BIN)/python -m pip install --quiet -e ".[viz]"
+	touch $(DEMO_STAMP)
+
+demo: $(DEMO_STAMP)
 	$(BIN)/python examples/paper_example1.py
 
 # The suite runs once with one BLAS thread, then the solver and geometry tests again with two:
@@ -58,6 +65,7 @@ bench: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/python -m benchmarks.bench_constraints
 	$(BIN)/python benchmarks/bench_mismatch.py
 	$(BIN)/python -m benchmarks.bench_peers
+	$(BIN)/python benchmarks/bench_min_time.py
 
 clean:
 	rm -rf $(VENV) $(PEERS_VENV) build *.egg-info .pytest_cache .ruff_cache

@@ -17,12 +17,12 @@ from planner.model.targets import FrameTarget, ViaPoint
 
 WHAT = "problem file"
 LIMITS = ("torque_limits", "velocity_limits", "accel_limits", "jerk_limits")
-VECTORS = ("q0", "qf", "qd0", "qdf", "qdd0", "qddf", "weights", "posture")  # (n,) or null
+VECTORS = ("q0", "qf", "qd0", "qdf", "qdd0", "qddf", "weights", "posture", "terminal_q", "terminal_qd")
 WHOLE = {"terms": 0, "samples": 3, "check_factor": 1}
 NUMBERS = ("t0", "accel_weight", "time_weight", "clearance", "posture_weight")
-FLAGS = ("state_box", "position_limits")
+FLAGS = ("state_box", "position_limits", "fixed_base")
 KEYS = ("format", "version", "robot", "joints", "locked_configuration", "tf", "tf_range", "obstacles")
-KEYS += ("self_collision", "goal", "via_points", *LIMITS, *VECTORS, *WHOLE, *NUMBERS, *FLAGS)
+KEYS += ("self_collision", "goal", "via_points", "costs", *LIMITS, *VECTORS, *WHOLE, *NUMBERS, *FLAGS)
 
 
 def _target(doc: Document) -> FrameTarget:
@@ -118,4 +118,6 @@ def read_problem(doc: Document, joints: tuple[str, ...]) -> dict:
         fields["goal"] = _target(doc.section("goal"))
     if "via_points" in doc:
         fields["via_points"] = _vias(doc, n, note)
+    if doc.raw("costs", "", None) is not None:
+        fields["costs"] = doc.numbers("costs")
     return fields

@@ -108,6 +108,8 @@ def result_fields(doc: Document) -> dict:
         "t": t,
         **rows,
         "cost_terms": doc.numbers("cost_terms", null=inf, default={}),
+        "cost_terms_unweighted": doc.numbers("cost_terms_unweighted", null=inf, default={}),
+        "cost_weights": doc.numbers("cost_weights", default={}),
         "margins": doc.numbers("margins", null=inf, default={}),
         "extra": _extra(doc, n, joints),
         **_search_rows(doc),
