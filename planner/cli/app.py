@@ -50,6 +50,8 @@ def terminating_raises() -> Iterator[None]:
     finally:
         for s, handler in previous.items():
             signal.signal(s, handler)
+
+
 OPTIONAL = {"meshcat": "viz", "matplotlib": "viz"}  # optional module -> the extra that installs it
 
 
