@@ -47,7 +47,7 @@ def test_top_level_help_is_plain(capsys):
 def test_summary_has_units_and_shows_met_margins():
     robot = robots.load("ur5")
     res = solve(Problem(robot, [0.0, -1.2, 1.0, -1.4, -1.5, 0.0], [0.6, -1.0, 0.8, -1.2, -1.3, 0.3],
-                        tf=2.0, samples=21))  # fmt: skip
+                        tf=2.0, samples=25))  # fmt: skip
     text = res.summary()
     assert "N^2 m^2 s" in text
     rows = [

@@ -19,7 +19,7 @@ EXAMPLE1 = ["two-link", "--q0", "0", "30", "--qf", "120", "60", "--degrees"]
 def plan(tmp_path_factory):
     robot = robots.load("ur5")
     problem = Problem(robot, [0.0, -1.2, 1.0, -1.4, -1.5, 0.0], [0.6, -1.0, 0.8, -1.2, -1.3, 0.3],
-                      tf=2.0, samples=21, accel_weight=1e-3)  # fmt: skip
+                      tf=2.0, samples=41, accel_weight=1e-3)  # fmt: skip
     result = solve(problem)
     assert result.success, result.message
     path = tmp_path_factory.mktemp("export") / "plan.json"
@@ -40,10 +40,10 @@ def test_row_count_and_times(t0, tf, rate):
 
 def test_sample_values_equal_the_closed_form_at_the_export_times(plan):
     result, _ = plan
-    # 10 Hz over 2 s hits the 21 solver samples: the NLP's basis matrices and RNEA derivatives
+    # 20 Hz over 2 s hits the 41 solver samples: the NLP's basis matrices and RNEA derivatives
     # (another code path; its times t0 + T s differ from t0 + k/rate in the last bit, hence 1e-9)
-    s = result.sample(rate=10.0)
-    assert len(s) == 21 and s.joint_names == result.joints
+    s = result.sample(rate=20.0)
+    assert len(s) == 41 and s.joint_names == result.joints
     for name in ("q", "qd", "qdd", "tau"):
         scale = max(1.0, np.abs(getattr(result, name)).max())
         np.testing.assert_allclose(getattr(s, name), getattr(result, name), rtol=0, atol=1e-9 * scale)

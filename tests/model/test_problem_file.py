@@ -144,7 +144,8 @@ def test_each_shipped_example_solves(path):
     assert result.success, result.message
     if path.stem.startswith("example1"):
         expected = {"cubic": 387.49, "state_constrained": 336.74, "unconstrained": 97.49, "free_time": 12.19}
-        assert result.cost == pytest.approx(expected[path.stem.removeprefix("example1_")], abs=0.01)
+        # the dense-grid cost (sqp, main's default): within 1e-4 of the sample-grid optimum
+        assert result.cost == pytest.approx(expected[path.stem.removeprefix("example1_")], abs=0.01, rel=1e-4)
     if path.stem == "panda_goal":  # an honest torque-limit case: the joint-2 limit binds
         assert result.margins["torque_limits"] < 1e-3 and result.margins["goal_position"] > -1e-6
 

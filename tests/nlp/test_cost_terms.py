@@ -68,7 +68,7 @@ TERMS = {
 @pytest.mark.parametrize("name", list(TERMS))
 def test_cost_gradient_equals_finite_differences_on_ur5(ur5, name, free_tf):
     kwargs = dict(tf=1.3, tf_range=(1.0, 3.0)) if free_tf else dict(tf=1.5)
-    problem = Problem(ur5, UR5_Q0, UR5_QF, terms=2, samples=21, **kwargs)
+    problem = Problem(ur5, UR5_Q0, UR5_QF, terms=2, samples=25, **kwargs)
     nlp = NLP(problem)
     x = nlp.initial_guess() + 0.2 * np.random.default_rng(3).normal(size=nlp.nx)
     if free_tf:
@@ -150,7 +150,7 @@ def test_gauss_newton_models_are_psd_and_exact_for_linear_squares(name, free_tf)
     robot = robots.load("two-link")
     kwargs = dict(tf=1.3, tf_range=(1.0, 3.0)) if free_tf else dict(tf=1.5)
     goal = FrameTarget("tip", [0.2, 0.5, 0.0])  # a free final configuration: posture/terminal move
-    problem = Problem(robot, [0.0, 0.5], goal=goal, posture=[0.3, 0.3], terms=2, samples=21, **kwargs)
+    problem = Problem(robot, [0.0, 0.5], goal=goal, posture=[0.3, 0.3], terms=2, samples=25, **kwargs)
     nlp = NLP(problem)
     x = nlp.initial_guess() + 0.2 * np.random.default_rng(5).normal(size=nlp.nx)
     if free_tf:

@@ -17,7 +17,7 @@ UR5_QF = [0.6, -1.0, 0.8, -1.2, -1.3, 0.3]
 
 @pytest.fixture(scope="module")
 def plan(tmp_path_factory):
-    problem = Problem(robots.load("ur5"), UR5_Q0, UR5_QF, tf=2.0, samples=21, accel_weight=1e-3)
+    problem = Problem(robots.load("ur5"), UR5_Q0, UR5_QF, tf=2.0, samples=25, accel_weight=1e-3)
     result = solve(problem)
     assert result.success, result.message
     path = tmp_path_factory.mktemp("retime") / "plan.json"

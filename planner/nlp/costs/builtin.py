@@ -48,7 +48,7 @@ def squares_hessian(nlp: NLP, smp: Samples, value: np.ndarray, jac: np.ndarray, 
     jr = root[:, :, None] * jac
     if nlp.free_time:
         jr[:, :, -1] += (0.5 / T) * root * value
-    R = jr.reshape(-1, jac.shape[2])
+    R = jr.reshape(value.size, jac.shape[2])  # explicit rows: nx may be 0 (a cubic)
     return 2.0 * (R.T @ R)
 
 
@@ -138,7 +138,7 @@ class Energy(CostTerm):
         d, p = self.smoothing, smp.tau * smp.qd
         h = d**2 / np.sqrt(p**2 + d**2) ** 3
         dp = smp.qd[:, :, None] * smp.dtau + smp.tau[:, :, None] * smp.dqd
-        R = (np.sqrt(smp.duration * nlp.weights[:, None] * h)[:, :, None] * dp).reshape(-1, nlp.nx)
+        R = (np.sqrt(smp.duration * nlp.weights[:, None] * h)[:, :, None] * dp).reshape(p.size, nlp.nx)
         return R.T @ R
 
 
