@@ -6,6 +6,7 @@ console script and ``python -m planner``) are run as subprocesses once each.
 
 import json
 import os
+import re
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -64,7 +65,8 @@ def test_plan_human_summary_and_output_file(run, tmp_path):
     out = tmp_path / "plan.json"
     proc = run("plan", *EXAMPLE1, "--state-box", "--out", str(out))
     assert proc.returncode == 0, proc.stderr
-    assert "status success" in proc.stdout and "cost 336.7" in proc.stdout
+    # 4 significant figures of the dense-grid cost (336.74 on the samples, 336.76 on the dense grid)
+    assert "status success" in proc.stdout and re.search(r"cost 336\.[78] ", proc.stdout)
     doc = json.loads(out.read_text())
     assert doc["status"] == "success" and doc["cost"] < 341.8
 
