@@ -17,7 +17,7 @@ from planner import Problem, solve
 from planner.cli import main
 from tests.reliability.helpers import Ran
 
-SAMPLES = 21
+SAMPLES = 25  # the K rule: 8 (K + 1) + 1 at K = 2
 OBSTACLES = [
     {"type": "sphere", "center": [2.0, 2.0, 0.0], "radius": 0.1},
     {"type": "box", "center": [-2.0, 2.0, 0.0], "size": [0.2, 0.2, 0.2], "rpy": [0.0, 0.0, 0.3]},

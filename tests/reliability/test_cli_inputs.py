@@ -14,7 +14,7 @@ import pytest
 
 from tests.reliability.helpers import leftovers, one_error_line
 
-PLAN = ("plan", "two-link", "--q0", "0", "0", "--qf", "1", "1", "--samples", "11")
+PLAN = ("plan", "two-link", "--q0", "0", "0", "--qf", "1", "1", "--samples", "25")
 
 
 def _plan_refused(run, tmp_path, *args: object) -> str:
@@ -106,7 +106,8 @@ def test_mismatch_out_is_checked_first(run, tmp_path):
 @pytest.mark.parametrize(
     "args, pattern",
     [
-        (["--terms", "100000000"], r"100000000 terms x 101 samples x check_factor 10 x 2 joints would need "
+        (["--terms", "100000000", "--samples", "800000009"],
+         r"100000000 terms x 800000009 samples x check_factor 10 x 2 joints would need "
                                     r"about [0-9.e+]+ GB of memory; this machine has [0-9.e+]+ GB: use fewer "
                                     r"terms or samples"),
         (["--samples", "100000001"], r"2 terms x 100000001 samples x check_factor 10 x 2 joints would need "

@@ -12,7 +12,8 @@ from planner.cli import main
 from tests.reliability.helpers import one_error_line
 
 ALLOWED = (
-    "a URDF file path, 'two-link', or an example-robot-data name such as ur5, panda, kinova, z1, talos_arm"
+    "a URDF file path, 'two-link', 'chain-N' (N unit links), or an example-robot-data name such as ur5, "
+    "panda, kinova, z1, talos_arm"
 )
 LINK = (
     '<link name="{name}"><inertial><origin xyz="0.5 0 0"/><mass value="1"/>'
@@ -103,7 +104,7 @@ def test_a_plan_of_a_relative_urdf_replays_and_plots_from_another_folder(tmp_pat
     elsewhere.mkdir()
     (made / "arm.urdf").write_text(robots.two_link_urdf())
     monkeypatch.chdir(made)
-    ran = run("plan", "arm.urdf", "--q0", "0", "0", "--qf", "1", "1", "--samples", "11", "--out", "plan.json")
+    ran = run("plan", "arm.urdf", "--q0", "0", "0", "--qf", "1", "1", "--samples", "25", "--out", "plan.json")
     assert ran.returncode == 0, ran.stderr
     assert json.loads((made / "plan.json").read_text())["robot"] == str(made / "arm.urdf")
     monkeypatch.chdir(elsewhere)
