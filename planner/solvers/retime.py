@@ -121,6 +121,7 @@ def retime(result, tf: float | None = None, to_limits: bool = False, robot=None,
     from planner.model.export import resolve_robot
     from planner.model.result import Result, Status
     from planner.nlp.assembly import problem_constraints
+    from planner.nlp.extrema import check_points
     from planner.nlp.program import NLP
     from planner.solvers.certify import margins as dense_margins
     from planner.solvers.certify import violations
@@ -135,7 +136,12 @@ def retime(result, tf: float | None = None, to_limits: bool = False, robot=None,
     if to_limits:
         problem, _ = limit_problem(result, robot, old.duration, limits)
         nlp = NLP(problem)
-        dense = nlp.evaluate(nlp.pack(old), derivatives=False, grid="dense", dynamics=True)
+        x_old = nlp.pack(old)
+        dense = nlp.evaluate(x_old, derivatives=False, grid="dense", dynamics=True)
+        # the certified check also reads each limit's local worst instants between grid points
+        between = check_points(nlp, x_old, problem_constraints(problem), dense)
+        if between.size:  # time scaling keeps them where they are (in s)
+            dense = nlp.evaluate_at(x_old, np.union1d(dense.s, between), dynamics=True)
         zeros = np.zeros_like(dense.qd)
         gravity = robot.inverse_dynamics(dense.q, zeros, zeros)
         bounds = speed_bounds(problem, dense, gravity)
