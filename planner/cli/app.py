@@ -52,6 +52,9 @@ def terminating_raises() -> Iterator[None]:
             signal.signal(s, handler)
 
 
+OPTIONAL = {"meshcat": "viz", "matplotlib": "viz"}  # optional module -> the extra that installs it
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point: run a subcommand, turn user errors into one line and exit 2."""
     parser = build_parser()
@@ -64,6 +67,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_USAGE
     except Terminated as exc:
         return 128 + exc.signum
+    except ModuleNotFoundError as exc:  # meshcat / matplotlib without the viz extra
+        root = (exc.name or "").split(".")[0]
+        if root not in OPTIONAL:
+            raise
+        print(
+            f"fourier-plan: error: {args.command} needs {root}, which is not installed: "
+            f"pip install 'fourier-planner[{OPTIONAL[root]}]'",
+            file=sys.stderr,
+        )
+        return EXIT_USAGE
     except KeyboardInterrupt:
         return 130
     except BrokenPipeError:  # e.g. piped into head: stop quietly, like other command-line tools

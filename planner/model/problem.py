@@ -9,7 +9,7 @@ back as +inf, so a saved failing case replays exactly.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -21,7 +21,9 @@ from planner._checks import vector as _vector
 from planner._files import read_json, to_json, write_json_atomic
 from planner.exceptions import InvalidInputError
 from planner.model.document import Document
-from planner.model.obstacles import Obstacle, obstacle_from_dict
+from planner.model.objective import IntegralCost, TerminalCost, check_problem_costs, effective_weights
+from planner.model.obstacles import Obstacle
+from planner.model.problem_checks import MAX_JOINT_VALUE, validate_geometry, validate_goal
 from planner.model.problem_file import WHAT as PROBLEM_WHAT
 from planner.model.problem_file import read_problem, read_robot
 from planner.model.resolution import check_resolution
@@ -36,7 +38,6 @@ DEFAULT_CLEARANCE_M = 0.02
 PROBLEM_FORMAT = "fourier-planner problem"
 VERSION = 1
 LIMIT_FIELDS = ("torque_limits", "velocity_limits", "accel_limits", "jerk_limits")
-MAX_JOINT_VALUE = 1e6  # |boundary values| beyond this [rad, m, rad/s, ...] are refused: no robot moves so
 DURATION_RANGE_S = (1e-6, 1e6)  # a motion's duration tf - t0 [s] must lie within this range
 JACOBIAN_COPIES = 5  # q, qd, qdd, qddd and tau each have a (grid x n x nx) Jacobian
 
@@ -92,6 +93,14 @@ class Problem:
         posture: preferred final configuration (n,) for a goal problem, or None.
         posture_weight: weight of the posture cost [cost unit / rad^2].
         via_points: ViaPoints (joint values or frame targets at given times).
+        costs: weights of the built-in cost terms by name (effort, energy, jerk, accel,
+            time, posture, terminal; see planner.model.objective); default effort = 1.
+            accel_weight, time_weight and posture_weight are aliases of three of them.
+        terminal_q, terminal_qd: references (n,) of the terminal cost [rad], [rad/s];
+            default the posture (else qf, else q0) and zero.
+        custom_costs: user IntegralCost / TerminalCost terms (Python callables).
+        fixed_base: plan a floating-base robot as if its base were welded to the world
+            at its reference pose (refused otherwise).
 
     After validation the four limit fields hold (n,) arrays, ``inf`` where unlimited.
     """
@@ -125,6 +134,11 @@ class Problem:
     posture: np.ndarray | None = None
     posture_weight: float = 1.0
     via_points: Sequence[ViaPoint] = ()
+    costs: Mapping[str, float] | None = None
+    terminal_q: np.ndarray | None = None
+    terminal_qd: np.ndarray | None = None
+    custom_costs: Sequence[IntegralCost | TerminalCost] = ()
+    fixed_base: bool = False
     _validated: bool = field(default=False, init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -139,6 +153,10 @@ class Problem:
         ]
         fields = ("q0", "qf", "qd0", "qdf", "qdd0", "qddf", "tf", "tf_range", "t0", "terms", "samples")
         fields += ("state_box", "position_limits", "weights", "accel_weight", "time_weight", "check_factor")
+        fields += ("costs", "terminal_q", "terminal_qd", "fixed_base")
+        if p.custom_costs:
+            names = ", ".join(t.name for t in p.custom_costs)
+            raise InvalidInputError(f"a problem with Python cost callables ({names}) cannot be saved as JSON")
         return to_json(
             {
                 "format": PROBLEM_FORMAT,
@@ -192,6 +210,12 @@ class Problem:
         return self.robot.n
 
     @property
+    def cost_weights(self) -> dict[str, float]:
+        """Weight of every built-in cost term (``costs``, else the alias fields, else the defaults)."""
+        aliases = {k: getattr(self, k) for k in ("accel_weight", "time_weight", "posture_weight")}
+        return effective_weights(self.costs or {}, aliases)
+
+    @property
     def free_time(self) -> bool:
         """True when the final time is a decision variable."""
         return self.tf_range is not None
@@ -204,6 +228,11 @@ class Problem:
     def validate(self) -> None:
         """Convert and check every field; raise InvalidInputError naming the first bad one."""
         n, joints = self.robot.n, self.robot.joints
+        if self.robot.floating_base and not self.fixed_base:
+            raise InvalidInputError(
+                f"robot '{self.robot.name}' has a floating base; the planner would hold it at its reference "
+                "pose: give fixed_base=True (command line --fixed-base) if the base is welded to the world"
+            )
         self.q0 = _vector(self.q0, n, "q0", joints)
         if self.goal is None and self.qf is None:
             raise InvalidInputError("give qf (final joint positions) or goal (an end-effector FrameTarget)")
@@ -268,8 +297,9 @@ class Problem:
             if self.qf is not None:
                 self.robot.check_within_limits(self.qf, "qf")
         self._validate_limits()
-        self._validate_goal()
-        self._validate_geometry()
+        validate_goal(self)
+        validate_geometry(self)
+        check_problem_costs(self)
         self._validated = True
 
     def nlp_bytes(self) -> int:
@@ -326,62 +356,3 @@ class Problem:
                     f"{what}[{i}] = {value[i]:.6g} {unit} for joint '{joints[i]}' exceeds its limit "
                     f"{limit[i]:.6g} {unit}"
                 )
-
-    def _validate_goal(self) -> None:
-        n, joints = self.robot.n, self.robot.joints
-        if self.goal is not None:
-            if not isinstance(self.goal, FrameTarget):
-                raise InvalidInputError(f"goal must be a planner.FrameTarget, got {type(self.goal).__name__}")
-            self.robot.frame_id(self.goal.frame)
-            if self.state_box:
-                raise InvalidInputError(
-                    "state_box needs a joint-space qf; it cannot be used with an end-effector goal"
-                )
-        if self.posture is not None:
-            if self.goal is None:
-                raise InvalidInputError(
-                    "posture needs an end-effector goal (the final configuration is fixed by qf)"
-                )
-            self.posture = within(
-                _vector(self.posture, n, "posture", joints), MAX_JOINT_VALUE, "posture", joints, "rad"
-            )
-        self.posture_weight = non_negative(self.posture_weight, "posture_weight")
-        vias = tuple(self.via_points or ())
-        for k, via in enumerate(vias):
-            if not isinstance(via, ViaPoint):
-                raise InvalidInputError(f"via_points[{k}] must be a planner.ViaPoint, got {via!r}")
-            if self.free_time:
-                raise InvalidInputError("via points need a fixed final time (tf without tf_range)")
-            if not self.t0 < via.time < self.tf:
-                raise InvalidInputError(
-                    f"via_points[{k}] time {via.time:g} s must lie strictly between t0 = {self.t0:g} s "
-                    f"and tf = {self.tf:g} s"
-                )
-            if via.q is not None:
-                q = within(
-                    _vector(via.q, n, f"via_points[{k}].q", joints),
-                    MAX_JOINT_VALUE,
-                    f"via_points[{k}].q",
-                    joints,
-                    "rad",
-                )
-                if self.position_limits:
-                    self.robot.check_within_limits(q, f"via_points[{k}].q")
-            else:
-                self.robot.frame_id(via.target.frame)
-        times = [v.time for v in vias]
-        if len(set(times)) != len(times):
-            raise InvalidInputError(f"via points must have distinct times, got {times}")
-        self.via_points = vias
-
-    def _validate_geometry(self) -> None:
-        self.obstacles = tuple(
-            obstacle_from_dict(o, f"obstacles[{k}]") for k, o in enumerate(self.obstacles or ())
-        )
-        self.clearance = real(self.clearance, "clearance", at_least=0.0, noun="distance", unit=" [m]")
-        pairs = []
-        for pair in self.self_collision or ():
-            if isinstance(pair, str) or len(pair) != 2 or not all(isinstance(p, str) for p in pair):
-                raise InvalidInputError(f"a self-collision pair must be two link names, got {pair!r}")
-            pairs.append((pair[0], pair[1]))
-        self.self_collision = tuple(pairs)

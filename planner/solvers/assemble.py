@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.model.problem import Problem
+from planner.model.problem import LIMIT_FIELDS, Problem
 from planner.model.result import Result, Status
 from planner.nlp.program import NLP
 from planner.solvers.certify import margins, ranked
@@ -44,21 +44,29 @@ def final_status(outcome: Outcome, violated: list) -> tuple[Status, str]:
 COST_GAP = 0.01  # relative difference of the sample-grid and dense-grid costs that is flagged
 
 
-def dense_costs(nlp: NLP, costs: list, x: np.ndarray) -> dict[str, float]:
-    """Each cost term at x integrated on the dense check grid (Simpson, ``check_factor`` x finer).
+def dense_unweighted(nlp: NLP, costs: list, x: np.ndarray) -> dict[str, float]:
+    """Each cost term at x, unweighted, integrated on the dense check grid (``check_factor`` x finer).
 
     The reported cost is this one, the integral the user asked for to the accuracy of
     the check grid, not the solver's quadrature on the samples.
     """
     dense = nlp.evaluate(np.asarray(x, dtype=float), derivatives=False, grid="dense", dynamics=True)
-    return {c.name: float(c.value(nlp, dense)) for c in costs}
+    return {c.name: float(c.unweighted(nlp, dense)) for c in costs}
+
+
+def dense_costs(nlp: NLP, costs: list, x: np.ndarray) -> dict[str, float]:
+    """Each cost term at x (weighted) integrated on the dense check grid."""
+    return {name: float(c.weight) * v for c, (name, v) in zip(costs, dense_unweighted(nlp, costs, x).items())}
 
 
 def result(problem: Problem, nlp: NLP, ctx: SolveContext, outcome: Outcome, timing: Timing) -> Result:
     """The Result of ``outcome`` (x on ``nlp``, the program with any refinement points)."""
     x = np.asarray(outcome.x, dtype=float)
     smp = nlp.evaluate(x, derivatives=False)
-    cost_terms, on_samples = dense_costs(nlp, ctx.costs, x), sum(c.value(nlp, smp) for c in ctx.costs)
+    unweighted = dense_unweighted(nlp, ctx.costs, x)
+    weights = {c.name: float(c.weight) for c in ctx.costs}
+    cost_terms = {name: weights[name] * value for name, value in unweighted.items()}
+    on_samples = sum(c.value(nlp, smp) for c in ctx.costs)
     cost = float(sum(cost_terms.values()))
     worst = margins(nlp, x, ctx.constraints, ctx.equalities)
     status, message = final_status(outcome, ranked(nlp, x, ctx.constraints, ctx.equalities))
@@ -96,12 +104,17 @@ def result(problem: Problem, nlp: NLP, ctx: SolveContext, outcome: Outcome, timi
         cost_terms=cost_terms,
         margins=worst,
         extra=extra,
+        cost_terms_unweighted=unweighted,
+        cost_weights=weights,
     )
 
 
 def _extra(problem: Problem, nlp: NLP, constraints: list) -> dict:
     """What the replay/plot tools and the user need besides the trajectory (see planner.viz.overlays)."""
-    extra: dict = {}
+    extra: dict = {"limits": {k: getattr(problem, k) for k in LIMIT_FIELDS}}
+    extra["tolerances"] = {c.name: c.tolerance for c in constraints}
+    if problem.fixed_base:
+        extra["fixed_base"] = True
     if nlp.problem.samples != problem.samples:
         extra["samples"] = nlp.problem.samples
     if problem.obstacles:
