@@ -124,6 +124,11 @@ def save_figure(fig: Figure, path: str | Path, dpi: int = DPI) -> Path:
     lo, hi = DPI_RANGE
     dpi = whole(dpi, "dpi", lo, maximum=hi, detail=f" of dots per inch in {lo}..{hi}")
     metadata = {"pdf": {"CreationDate": None}, "svg": {"Date": None}}.get(fmt)
+    # The format's backend is imported before the temporary file exists: a signal arriving
+    # during that import would surface as an ImportError instead of a clean interruption.
+    from matplotlib.backend_bases import get_registered_canvas_class
+
+    get_registered_canvas_class(fmt)
     # a fixed salt makes the SVG's clip-path ids, otherwise random, the same on every run
     with atomic_path(path) as tmp, matplotlib.rc_context({"svg.hashsalt": "fourier-planner"}):
         fig.savefig(tmp, format=fmt, dpi=dpi, metadata=metadata)
