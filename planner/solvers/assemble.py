@@ -20,9 +20,8 @@ from planner.solvers.outcome import Outcome, SolveContext
 
 @dataclass(frozen=True)
 class Timing:
-    """The cubic guess's cost (the cost's unit) and the solve's wall time [s]."""
+    """The solve's wall time [s] (the guess's cost is recomputed on the dense grid, see dense_costs)."""
 
-    initial_cost: float
     elapsed_s: float
 
 

@@ -164,7 +164,7 @@ def _solve(problem: Problem, options: Options, x0, start: float) -> Result:
     else:
         outcome, nlp = _solve_certified(nlp, ctx)
     elapsed = time.perf_counter() - start
-    return result(problem, nlp, ctx, outcome, Timing(initial_cost, elapsed))
+    return result(problem, nlp, ctx, outcome, Timing(elapsed))
 
 
 def warm_start(problem: Problem, nlp: NLP, x0: object) -> np.ndarray:
@@ -198,11 +198,8 @@ def initial_guess(problem: Problem) -> Result:
     costs = problem_costs(problem)
     ctx = SolveContext(costs, problem_constraints(problem), problem_equalities(problem),
                        Options("initial guess"), 1.0, nlp.initial_guess())  # fmt: skip
-    initial_cost = sum(c.value(nlp, nlp.evaluate(ctx.guess)) for c in costs)
     message = "the initial guess, not optimised"
-    out = result(
-        problem, nlp, ctx, Outcome(ctx.guess, Status.INITIAL_GUESS, message), Timing(initial_cost, 0.0)
-    )
+    out = result(problem, nlp, ctx, Outcome(ctx.guess, Status.INITIAL_GUESS, message), Timing(0.0))
     if out.status == Status.CONSTRAINT_VIOLATED:  # keep the status; say what it violates
         out.status, out.message = Status.INITIAL_GUESS, f"{message}; {out.message}"
     return out

@@ -18,6 +18,7 @@ zero for time (linear) and for user callables (no model).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 
@@ -142,26 +143,34 @@ class Energy(CostTerm):
         return R.T @ R
 
 
+class _SquaredIntegral:
+    """int sum_i v_i^2 dt of the sampled quantity ``quantity`` (qdd, qddd): value, gradient, Gauss-Newton."""
+
+    quantity: ClassVar[str]
+
+    def _evaluate(self, nlp, smp, gradient):
+        v = smp.value(self.quantity)
+        f = (v**2).sum(axis=1)
+        if not gradient:
+            return nlp.integrate(f, smp.duration), None
+        return integral(nlp, smp, f, 2.0 * np.einsum("jr,jrx->jx", v, smp.jacobian(self.quantity)))
+
+    def _curvature(self, nlp, smp):
+        return squares_hessian(nlp, smp, smp.value(self.quantity), smp.jacobian(self.quantity))
+
+
 @dataclass(frozen=True)
-class Jerk(CostTerm):
+class Jerk(_SquaredIntegral, CostTerm):
     """Smoothness int sum_i qddd_i^2 dt [rad^2 s^-5]."""
 
+    quantity: ClassVar[str] = "qddd"
     weight: float = 1.0
     name: str = "jerk"
     unit: str = "rad^2/s^5"
 
-    def _evaluate(self, nlp, smp, gradient):
-        f = (smp.qddd**2).sum(axis=1)
-        if not gradient:
-            return nlp.integrate(f, smp.duration), None
-        return integral(nlp, smp, f, 2.0 * np.einsum("jr,jrx->jx", smp.qddd, smp.dqddd))
-
-    def _curvature(self, nlp, smp):
-        return squares_hessian(nlp, smp, smp.qddd, smp.dqddd)
-
 
 @dataclass(frozen=True)
-class Acceleration(CostTerm):
+class Acceleration(_SquaredIntegral, CostTerm):
     """Regulariser int sum_i qdd_i^2 dt [rad^2 s^-3].
 
     Effort alone is nearly indifferent to joints with almost no inertia (a wrist
@@ -169,18 +178,10 @@ class Acceleration(CostTerm):
     motion of the heavy joints much.
     """
 
+    quantity: ClassVar[str] = "qdd"
     weight: float = 1.0
     name: str = "accel"
     unit: str = "rad^2/s^3"
-
-    def _evaluate(self, nlp, smp, gradient):
-        f = (smp.qdd**2).sum(axis=1)
-        if not gradient:
-            return nlp.integrate(f, smp.duration), None
-        return integral(nlp, smp, f, 2.0 * np.einsum("jr,jrx->jx", smp.qdd, smp.dqdd))
-
-    def _curvature(self, nlp, smp):
-        return squares_hessian(nlp, smp, smp.qdd, smp.dqdd)
 
 
 @dataclass(frozen=True)

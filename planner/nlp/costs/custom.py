@@ -77,23 +77,29 @@ def integrand_partials(spec: IntegralCost, args: tuple) -> list[np.ndarray]:
     return parts
 
 
-@dataclass(frozen=True)
-class UserIntegral(CostTerm):
-    """weight * int g dt for an :class:`IntegralCost`."""
+class _UserSpec:
+    """Name, weight and unit of a user cost term, read from its ``spec``."""
 
-    spec: IntegralCost
+    spec: IntegralCost | TerminalCost
 
     @property
-    def name(self) -> str:  # type: ignore[override]
+    def name(self) -> str:
         return self.spec.name
 
     @property
-    def weight(self) -> float:  # type: ignore[override]
+    def weight(self) -> float:
         return self.spec.weight
 
     @property
-    def unit(self) -> str:  # type: ignore[override]
+    def unit(self) -> str:
         return self.spec.unit
+
+
+@dataclass(frozen=True)
+class UserIntegral(_UserSpec, CostTerm):
+    """weight * int g dt for an :class:`IntegralCost`."""
+
+    spec: IntegralCost
 
     def _evaluate(self, nlp: NLP, smp: Samples, gradient: bool):
         args = (smp.t, smp.q, smp.qd, smp.qdd, smp.tau)
@@ -125,22 +131,10 @@ def _call_f(spec: TerminalCost, q: np.ndarray, qd: np.ndarray, tf: float) -> flo
 
 
 @dataclass(frozen=True)
-class UserTerminal(CostTerm):
+class UserTerminal(_UserSpec, CostTerm):
     """weight * f(q(tf), qd(tf), tf) for a :class:`TerminalCost`."""
 
     spec: TerminalCost
-
-    @property
-    def name(self) -> str:  # type: ignore[override]
-        return self.spec.name
-
-    @property
-    def weight(self) -> float:  # type: ignore[override]
-        return self.spec.weight
-
-    @property
-    def unit(self) -> str:  # type: ignore[override]
-        return self.spec.unit
 
     def _evaluate(self, nlp: NLP, smp: Samples, gradient: bool):
         q, qd, tf = smp.q[-1].copy(), smp.qd[-1].copy(), float(smp.t[-1])
