@@ -1,6 +1,6 @@
 """Minimum time vs the number K of Fourier terms, against the exact bang-bang time.
 
-Run: python benchmarks/bench_min_time.py [--max-terms 12] [--samples 101]
+Run: python benchmarks/bench_min_time.py [--max-terms 12] [--samples 101] [--methods sqp,slsqp]
 Prints the table of docs/problem-files.md ("time" cost) and writes
 benchmarks/results/min_time.json with the machine it ran on.
 
@@ -11,8 +11,9 @@ bang-bang, full torque for half the way and full braking for the other half:
 T* = 2 sqrt(theta I / L). The planner minimises J = tf (costs = {effort = 0, time = 1})
 over a free final time in [0.1, 5] s from a 3 s initial guess; a smooth Fourier series
 approaches the bang-bang torque only slowly (like a square wave), which the table
-measures. A row whose status is not "success" is a solve that did not converge
-(SLSQP then returns its last feasible point, typically the 3 s start).
+measures, for each method (the default sqp, and slsqp). A row whose status is not
+"success" is a solve that did not converge (SLSQP then returns its last feasible point,
+typically the 3 s start). The samples are at least the K rule's 8 (K + 1) + 1.
 
 BLAS threads: on a small shared machine set OPENBLAS_NUM_THREADS=1.
 """
@@ -32,12 +33,13 @@ import scipy
 import robots
 from planner import Problem, solve
 from planner.io import write_json_atomic
+from planner.model.resolution import min_samples
 
 RESULTS = Path(__file__).resolve().parent / "results" / "min_time.json"
 TORQUE_LIMIT = 10.0  # [N m]
 THETA = np.pi / 2  # [rad], 90 deg
 TF_GUESS, TF_RANGE = 3.0, (0.1, 5.0)  # [s]
-HEADER = "  K    tf [s]   above T*    torque margin    nit  time [s]  status"
+HEADER = "method    K  samples    tf [s]   above T*    torque margin    nit  time [s]  status"
 
 
 def exact_time(robot) -> tuple[float, float, float]:
@@ -65,16 +67,19 @@ def machine() -> dict:
     }
 
 
-def run(robot, terms: int, samples: int, t_star: float) -> dict:
+def run(robot, method: str, terms: int, samples: int, t_star: float) -> dict:
+    samples = max(samples, min_samples(terms))
     problem = Problem(
         robot, [0.0], [THETA], tf=TF_GUESS, tf_range=TF_RANGE, terms=terms, samples=samples,
         torque_limits=TORQUE_LIMIT, costs={"effort": 0.0, "time": 1.0},
     )  # fmt: skip
     start = time.perf_counter()
-    res = solve(problem)
+    res = solve(problem, method=method)
     elapsed = time.perf_counter() - start
     return {
+        "method": method,
         "terms": terms,
+        "samples": samples,
         "tf": res.tf,
         "above_exact": res.tf / t_star - 1.0,
         "status": str(res.status),
@@ -90,6 +95,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--max-terms", type=int, default=12, metavar="K", help="K = 0..this (default 12)")
     parser.add_argument("--samples", type=int, default=101, help="odd number of samples (default 101)")
+    parser.add_argument("--methods", default="sqp,slsqp", help="comma-separated solvers (default sqp,slsqp)")
     parser.add_argument("--out", type=Path, default=RESULTS)
     args = parser.parse_args()
     robot = robots.load("two-link", joints=["joint1"])
@@ -101,11 +107,12 @@ def main() -> None:
     )
     print(HEADER)
     rows = []
-    for terms in range(args.max_terms + 1):
-        row = run(robot, terms, args.samples, t_star)
+    for method, terms in ((m, k) for m in args.methods.split(",") for k in range(args.max_terms + 1)):
+        row = run(robot, method, terms, args.samples, t_star)
         rows.append(row)
         print(
-            f"{terms:>3}  {row['tf']:>8.4f}  {100 * row['above_exact']:>8.1f}%  "
+            f"{method:<7} {terms:>3}  {row['samples']:>7}  {row['tf']:>8.4f}  "
+            f"{100 * row['above_exact']:>8.2f}%  "
             f"{row['torque_margin']:>11.2e} N m  {row['iterations']:>5}  {row['time_s']:>8.2f}  "
             f"{row['status']}",
             flush=True,

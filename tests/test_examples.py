@@ -51,7 +51,8 @@ def test_import_planner_keeps_heavy_optional_packages_out():
 
 def test_min_time_benchmark_smoke(tmp_path):
     out = tmp_path / "min_time.json"
-    args = ["benchmarks/bench_min_time.py", "--max-terms", "1", "--samples", "51", "--out", str(out)]
+    args = ["benchmarks/bench_min_time.py", "--max-terms", "1", "--samples", "51", "--methods", "sqp"]
+    args += ["--out", str(out)]
     proc = subprocess.run(
         [sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=300,
         env={**os.environ, "PYTHONPATH": str(ROOT)},
