@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from planner._files import check_output_path
 from planner.cli.args import parse_values
 from planner.exceptions import InvalidInputError
 
@@ -17,15 +18,8 @@ EXIT_OK = 0
 
 
 def check_writable(path: str) -> None:
-    """Fail before any work when ``path`` cannot be written (missing directory, a directory)."""
-    from pathlib import Path
-
-    target = Path(path)
-    directory = target.parent if str(target.parent) else Path(".")
-    if not directory.is_dir():
-        raise InvalidInputError(f"cannot write '{path}': directory '{directory}' does not exist")
-    if target.is_dir():
-        raise InvalidInputError(f"cannot write '{path}': it is a directory")
+    """Fail before any work when ``--out`` cannot be written (the checks of ``plan --out``)."""
+    check_output_path(path, "--out", probe=True)
 
 
 def add_check_parser(sub) -> None:
@@ -45,11 +39,11 @@ def cmd_check(args: argparse.Namespace) -> int:
     """Validate a problem file; the constraints are built too (obstacles clear of the start, ...)."""
     from planner.cli.problem_files import read_spec
     from planner.nlp.assembly import problem_constraints, problem_costs, problem_equalities
-    from planner.solvers.dispatch import check_options
+    from planner.solvers.dispatch import METHODS, check_options
 
     spec = read_spec(args.problem)
     problem = spec.build()
-    solver = {"method": "sqp", "maxiter": None, "tol": None, "refine": 5, "resample": 0, **spec.solver}
+    solver = {"method": METHODS[0], "maxiter": None, "tol": None, "refine": 0, "resample": 0, **spec.solver}
     try:
         check_options(**solver)
     except InvalidInputError as exc:
