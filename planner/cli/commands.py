@@ -87,10 +87,10 @@ def _initial_guess(problem, args: argparse.Namespace) -> int:
     from planner.solvers.dispatch import initial_guess
 
     result = initial_guess(problem)
-    if args.out:
+    if args.out is not None:
         result.save(args.out)
     print(json.dumps(result.summary_dict()) if args.json else result.summary())
-    if args.out and not args.json:
+    if args.out is not None and not args.json:
         print(f"wrote {args.out}")
     return EXIT_OK
 
