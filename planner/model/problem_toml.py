@@ -258,7 +258,7 @@ def _parse(doc: object, source: str, robot_loader: Callable | None) -> ProblemSp
     if "clearance" in doc:
         f["clearance"] = _number(doc["clearance"], "clearance", lo=0.0, unit="m")
     if "method" in doc:
-        spec.solver["method"] = _string(doc["method"], "method", 'a solver name such as "slsqp"')
+        spec.solver["method"] = _string(doc["method"], "method", 'a solver name such as "sqp"')
     _limits(doc, f, n, per_joint, degrees)
     _costs(doc, f)
     _geometry(doc, f)
