@@ -21,6 +21,7 @@ import numpy as np
 
 from planner.exceptions import InvalidInputError
 from planner.model.basis import Trajectory
+from planner.model.resolution import min_samples
 
 LIMIT_FIELDS = ("torque_limits", "velocity_limits", "accel_limits", "jerk_limits")
 KINDS = {"velocity_limits": ("qd", 1), "accel_limits": ("qdd", 2), "jerk_limits": ("qddd", 3)}
@@ -91,6 +92,7 @@ def limit_problem(result, robot, duration: float, limits: dict):
     samples = int(result.extra.get("samples", len(result.t)))
     if samples < 3 or samples % 2 == 0:
         samples = 101
+    samples = max(samples, min_samples(traj.fourier_terms))  # the K rule (planner.model.resolution)
     return Problem(
         robot, traj.q0, traj.qf, qd0=traj.qd0, qdf=traj.qdf,  # accelerations free: x carries them
         tf=traj.tf, t0=traj.t0, terms=traj.fourier_terms, samples=samples, position_limits=False, **limits,

@@ -1,6 +1,7 @@
 """Retiming: the same path at another duration (exact time scaling), or the shortest the limits allow."""
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -94,3 +95,15 @@ def test_retime_errors(plan, tmp_path, capsys):
     )
     assert "gravity alone needs" in capsys.readouterr().err
     assert not list(tmp_path.iterdir())
+
+
+def test_a_file_with_fewer_samples_than_the_k_rule_still_retimes():
+    """A trajectory file written before the K rule (K = 4 on 21 samples) is checked on 41."""
+    robot = robots.load("two-link")
+    result = solve(Problem(robot, [0.0, 0.5], [2.0, 1.0], tf=1.0, terms=4, samples=41))
+    assert result.success, result.message
+    rows = {k: getattr(result, k)[::2] for k in ("t", "q", "qd", "qdd", "tau")}  # 21 of the 41
+    old = replace(result, extra={}, **rows)
+    slow = retime(old, tf=2.0)
+    assert slow.success, slow.message
+    assert len(slow.t) == 41 and slow.tf == pytest.approx(2.0)
