@@ -98,6 +98,7 @@ def test_ros_yaml_loads_back(plan, tmp_path):
         (["--rate", "0"], "rate must be a finite number of samples per second > 0"),
         (["--rate", "100", "--out", "/no/such/dir/x.csv"], "directory '/no/such/dir' does not exist"),
         (["--rate", "100", "--out", "x.txt"], "cannot tell the export format"),
+        (["--rate", "100", "--format", "csv", "--out", ""], "--out file name is empty"),
     ],
 )
 def test_export_errors_are_one_line(plan, tmp_path, capsys, extra, message):
