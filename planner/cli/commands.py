@@ -71,15 +71,48 @@ def cmd_plan(args: argparse.Namespace) -> int:
         {k: getattr(args, k) for k in ("method", "maxiter", "resample") if getattr(args, k) is not None}
     )
     options.update(search)
-    with scheduler_client(args.scheduler) as client:
+    progress = _progress(args, problem, options)
+    with scheduler_client(args.scheduler) as client, progress:
         if client is not None:
             options["client"] = client
         result = solve(problem, **options)
     accepted = result.success or args.accept_unconverged
-    _report("plan", result, accepted, args, save=result.save, summary=result.summary_dict)
+    kept = accepted or result.status == "time_limit"  # --time-limit: the best point, still written
+    _report("plan", result, kept, args, save=result.save, summary=result.summary_dict)
     if args.html is not None or args.replay:
-        _show_plan(result, args, accepted)
+        _show_plan(result, args, kept)
     return EXIT_OK if accepted else EXIT_FAILED
+
+
+def _progress(args: argparse.Namespace, problem, options: dict):
+    """The stderr reporter of the solve; --time-limit and --warm-start go into ``options``.
+
+    One line for what cannot combine: --verbose/--time-limit need sqp; --verbose shows one
+    solve, not the starts of --starts N (they run in other processes).
+    """
+    from planner.cli.progress import Progress, cost_unit
+    from planner.cli.search import warm_start_plan
+
+    method = options.get("method", "sqp")
+    starts = options.get("starts", 1)
+    if (args.verbose or args.time_limit is not None) and method != "sqp":
+        flag = "--verbose" if args.verbose else "--time-limit"
+        raise InvalidInputError(f"{flag} needs --method sqp (the other solvers report no iterations), "
+                                f"got --method {method}")  # fmt: skip
+    if args.verbose and (starts > 1 or args.scheduler):
+        raise InvalidInputError(
+            "--verbose prints the iterations of one solve; --starts N runs them in other processes: "
+            "drop --verbose (the table of the starts is printed at the end)"
+        )
+    if args.time_limit is not None:
+        options["time_limit"] = args.time_limit
+    if args.warm_start is not None:
+        options["x0"] = warm_start_plan(args.warm_start, problem, options)
+    label = f"solving {starts} starts" if starts > 1 else f"solving ({method})"
+    progress = Progress(verbose=args.verbose, quiet=args.quiet, label=label, unit=cost_unit(problem))
+    if starts == 1 and not args.scheduler and method == "sqp":
+        options["callback"] = progress.callback
+    return progress
 
 
 def _initial_guess(problem, args: argparse.Namespace) -> int:

@@ -7,6 +7,7 @@ import argparse
 from planner.cli.batch import add_batch_parser
 from planner.cli.commands import EXIT_USAGE, cmd_mismatch, cmd_plan, cmd_plot, cmd_replay, cmd_robots
 from planner.cli.files import add_check_parser, add_export_parser, add_retime_parser
+from planner.cli.progress import add_progress_arguments
 from planner.cli.search import add_search_arguments, terms_value
 from planner.model.obstacles import CLI_FORMS as CLI_OBSTACLE_FORMS
 
@@ -16,9 +17,15 @@ PLAN_EPILOG = """examples:
   fourier-plan plan ur5 --q0 0 -1.2 1 -1.4 -1.5 0 --qf 0.6 -1 0.8 -1.2 -1.3 0.3 --tf 2 --out plan.json
   fourier-plan plan examples/problems/ur5_obstacle.toml --tf 2 --out plan.json
 
+progress: --verbose prints one line per iteration to stderr; otherwise a solve longer than 2 s
+  shows one progress line there (rewritten in place on a terminal, every 5 s in a log) unless --quiet.
+  --time-limit S stops with status time_limit and the best point found, and still writes --out.
+  --warm-start PLAN.json starts from a plan of the same robot, joints and number of terms.
+
 exit codes:
   0 success
-  1 the plan failed or did not converge (--out is then not written unless --accept-unconverged)
+  1 the plan failed, did not converge or hit --time-limit (--out is then not written unless
+    --accept-unconverged; a plan stopped by --time-limit is written)
   2 bad input, reported in one line on stderr
 """
 TOP_EPILOG = """Run 'fourier-plan COMMAND --help' for a command's options. Examples:
@@ -233,6 +240,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--speed", type=float, default=1.0, help="--replay playback rate (default 1: real time)"
     )
     add_search_arguments(plan)
+    add_progress_arguments(plan)
     plan.set_defaults(func=cmd_plan)
     add_replay_parser(sub)
     add_plot_parser(sub)

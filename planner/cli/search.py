@@ -117,3 +117,47 @@ def scheduler_client(address: str | None):
         yield client
     finally:
         client.close()
+
+
+def warm_start_plan(path: str, problem, search: dict[str, Any]):
+    """The Result of ``--warm-start PATH`` for ``problem``; one line saying what differs, else.
+
+    Allowed: a plan of the same robot, the same joints (in order) and the same number of
+    Fourier terms (1 with ``--terms auto``, whose search starts at K = 1) and the same free
+    variables (free final time, end-effector goal); boundary values, tf, limits and
+    costs may differ. Not with ``--starts N`` (the starts are the cubic and seeded ones).
+    """
+    from planner.model.result import Result
+    from planner.nlp.program import NLP
+
+    if search.get("starts", 1) > 1:
+        raise InvalidInputError(
+            "--warm-start is one start; --starts N makes its own (the cubic and N-1 seeded ones): give one"
+        )
+    plan = Result.load(path)
+    robot = problem.robot.source or problem.robot.name
+    allowed = "a plan of the same robot, joints and number of terms"
+    if plan.robot != robot:
+        raise InvalidInputError(f"--warm-start '{path}' is a plan for robot {plan.robot}, this problem "
+                                f"plans {robot}: give {allowed}")  # fmt: skip
+    if tuple(plan.joints) != tuple(problem.robot.joints):
+        raise InvalidInputError(
+            f"--warm-start '{path}' plans joints {', '.join(plan.joints)}; this problem plans "
+            f"{', '.join(problem.robot.joints)}: give {allowed} (same order)"
+        )
+    terms = plan.trajectory.fourier_terms
+    wanted = 1 if search.get("terms") == "auto" else problem.terms
+    if terms != wanted:
+        why = " (--terms auto starts at K = 1)" if search.get("terms") == "auto" else ""
+        raise InvalidInputError(
+            f"--warm-start '{path}' has K = {terms} Fourier terms, this problem K = {wanted}{why}: "
+            f"give --terms {terms} or a plan with {wanted} term{'s' if wanted != 1 else ''}"
+        )
+    nx = NLP(problem).nx
+    if plan.x.size != nx:
+        raise InvalidInputError(
+            f"--warm-start '{path}' has {plan.x.size} decision variables, this problem {nx}: the free "
+            "final time (--tf-max), an end-effector goal and fixed boundary accelerations must be as in "
+            "the plan"
+        )
+    return plan

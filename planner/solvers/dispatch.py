@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -51,6 +51,7 @@ BACKENDS: dict[str, Backend] = {
 }
 METHODS = tuple(BACKENDS)
 WORKING_SET = frozenset({"sqp"})  # back-ends that take every row and screen them themselves
+TIMED = ("sqp",)  # back-ends that take a callback and a time limit
 
 
 def solve(
@@ -96,11 +97,14 @@ def solve(
             cluster of ``client``; the best plan that succeeded is kept, ``Result.starts``
             has every start (:mod:`planner.solvers.multistart`).
         callback: sqp only: ``callback(iteration, cost, violation, step)`` once per
-            iteration, numbered across rounds: the cost [cost unit] (no regulariser),
-            the worst row violation relative to its bound's size, and the largest
-            change of a decision variable.
+            iteration, numbered across rounds (and across K with ``terms="auto"``): the
+            cost [cost unit] (no regulariser), the worst row violation relative to its
+            bound's size, and the largest change of a decision variable. Not with
+            ``starts > 1`` or ``client`` (the starts run in other processes).
         time_limit: sqp only: seconds; the solve then stops with status "time_limit"
-            and the best feasible point found.
+            and the best point found. With ``terms="auto"`` (one start) the limit
+            covers the whole search: the K it interrupts ends it; with ``starts > 1``
+            each start's solves get the limit.
 
     Returns:
         A Result; ``success`` is False, with ``status`` and ``message`` saying why,
@@ -109,17 +113,53 @@ def solve(
         constraint ("infeasible", the message names the worst one and by how much).
     """
     options = check_options(method, maxiter, tol, refine, resample, callback, time_limit)
+    start = time.perf_counter()
     if terms is not None or starts != 1 or workers is not None or client is not None:
         from planner.solvers.search import search
 
+        one, limit = _searched(start, callback, time_limit, starts, client)
         return search(
-            problem, solve, terms=terms, max_terms=max_terms, terms_tol=terms_tol, starts=starts, seed=seed,
+            problem, one, terms=terms, max_terms=max_terms, terms_tol=terms_tol, starts=starts, seed=seed,
             workers=workers, client=client, x0=x0, method=method, maxiter=maxiter, tol=tol, refine=refine,
-            resample=resample,
+            resample=resample, **limit,
         )  # fmt: skip
-    start = time.perf_counter()
     with _blas_controller().limit(limits=1, user_api="blas"):
         return _solve(problem, options, x0, start)
+
+
+@dataclass
+class _InProcess:
+    """The single solve of a search run in this process: one deadline, one iteration count for all."""
+
+    deadline: float | None
+    callback: Callable[[int, float, float, float], None] | None
+    done: int = 0  # iterations reported by the solves so far
+
+    def __call__(self, problem: Problem, **options: Any) -> Result:
+        if self.deadline is not None:  # what is left of the limit (a spent one stops after 1 iteration)
+            options["time_limit"] = max(self.deadline - time.perf_counter(), 1e-9)
+        if self.callback is not None:
+            offset, report = self.done, self.callback
+
+            def numbered(iteration: int, cost: float, violation: float, step: float) -> None:
+                self.done = max(self.done, offset + iteration)
+                report(offset + iteration, cost, violation, step)
+
+            options["callback"] = numbered
+        return solve(problem, **options)
+
+
+def _searched(start: float, callback, time_limit, starts: int, client: Any) -> tuple[Any, dict]:
+    """(solve_one, extra options) of a search: in this process the limit covers all its solves."""
+    if starts == 1 and client is None:
+        deadline = None if time_limit is None else start + time_limit
+        return _InProcess(deadline, callback), {}
+    if callback is not None:
+        raise InvalidInputError(
+            "callback is called in this process: not with starts > 1 or a client (the starts run in "
+            "other processes); use one start, or no callback"
+        )
+    return solve, ({} if time_limit is None else {"time_limit": time_limit})  # each start gets the limit
 
 
 _CONTROLLER: list = []
@@ -216,6 +256,11 @@ def check_options(
     if callback is not None and not callable(callback):
         raise InvalidInputError("callback must be callable as callback(iteration, cost, violation, step)")
     limit = None if time_limit is None else positive_number(time_limit, "time_limit")
+    if (callback is not None or limit is not None) and method not in TIMED:
+        raise InvalidInputError(
+            f"callback and time_limit need method {' or '.join(map(repr, TIMED))} (the others report no "
+            f"iterations and cannot be stopped), got method {method!r}"
+        )
     return Options(
         method, maxiter, tol, whole(refine, "refine", 0), whole(resample, "resample", 0), callback, limit
     )
