@@ -75,26 +75,45 @@ def load(
     if path.suffix.lower() == ".urdf" or os.sep in text or path.exists():
         return _load_urdf(path, joints, package_dirs, reference)
     if text in example_robot_names():
-        from example_robot_data.robots_loader import loader
+        return _load_example(text, joints, reference)
+    raise RobotLoadError(f"unknown robot '{text}': give {_describe_allowed()}")
 
+
+def _load_example(name: str, joints: list[str] | None, reference: np.ndarray | None) -> Robot:
+    """An example-robot-data robot; its loader's or Pinocchio's own errors become one RobotLoadError.
+
+    Some entries do not load with the installed example-robot-data and Pinocchio (so100's
+    model has two frames named "gripper", which Pinocchio's model reduction refuses): the
+    message names the robot and the library's reason instead of a traceback.
+    """
+    from example_robot_data.robots_loader import loader
+
+    try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            found = loader(text)
+            found = loader(name)
         wrapper = found.robot
         ref = getattr(wrapper, "q0", None)
         ref = pin.neutral(wrapper.model) if ref is None else ref
         ref = ref if reference is None else reference
         return reduce(
-            text,
+            name,
             wrapper.model,
             wrapper.visual_model,
             wrapper.collision_model,
             joints,
             _checked(wrapper.model, ref),
-            text,
+            name,
             mimic_joints(Path(found.df_path)) if getattr(found, "df_path", None) else {},
         )
-    raise RobotLoadError(f"unknown robot '{text}': give {_describe_allowed()}")
+    except RobotLoadError:
+        raise
+    except (ValueError, RuntimeError, OSError, IndexError, KeyError, AttributeError) as exc:
+        reason = " ".join(str(exc).split()) or type(exc).__name__
+        raise RobotLoadError(
+            f"example-robot-data robot '{name}' cannot be loaded here ({reason}); "
+            "give another robot or its URDF file"
+        ) from None
 
 
 def _checked(model: pin.Model, reference: object) -> np.ndarray:

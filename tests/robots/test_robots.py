@@ -86,3 +86,26 @@ def test_broken_urdf_is_a_clear_error(tmp_path):
     path.write_text("<robot name='x'><link name='a'/><joint")
     with pytest.raises(RobotLoadError, match="cannot read URDF"):
         robots.load(path)
+
+
+def test_an_example_robot_that_does_not_load_is_one_robot_error():
+    """so100's model has two frames named "gripper": Pinocchio's reduction refuses it (a ValueError)."""
+    if "so100" not in robots.example_robot_names():
+        pytest.skip("this example-robot-data has no so100")
+    with pytest.raises(RobotLoadError) as info:
+        robots.load("so100")
+    text = str(info.value)
+    assert text.startswith("example-robot-data robot 'so100' cannot be loaded here (")
+    assert "Several frames match the filter" in text and "\n" not in text
+    assert text.endswith("give another robot or its URDF file")
+
+
+def test_the_cli_reports_it_in_one_line(capsys):
+    from planner.cli import main
+
+    if "so100" not in robots.example_robot_names():
+        pytest.skip("this example-robot-data has no so100")
+    assert main(["plan", "so100", "--q0", "0", "--qf", "1"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("fourier-plan: error: example-robot-data robot 'so100' cannot be loaded")
+    assert len(err.strip().splitlines()) == 1
