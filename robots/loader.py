@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from planner.exceptions import RobotLoadError
+from planner.exceptions import InvalidInputError, RobotLoadError
 from robots.chain import CHAIN_PATTERN, chain_urdf
 from robots.model import Robot, reduce
 from robots.two_link import TWO_LINK_NAME, two_link_urdf
@@ -106,7 +106,7 @@ def _load_example(name: str, joints: list[str] | None, reference: np.ndarray | N
             name,
             mimic_joints(Path(found.df_path)) if getattr(found, "df_path", None) else {},
         )
-    except RobotLoadError:
+    except InvalidInputError:  # ours already (mimic joints, a bad joint list): as it is
         raise
     except (ValueError, RuntimeError, OSError, IndexError, KeyError, AttributeError) as exc:
         reason = " ".join(str(exc).split()) or type(exc).__name__

@@ -8,49 +8,14 @@ command like Ctrl-C does, so an output being written is removed, never left half
 
 from __future__ import annotations
 
-import contextlib
 import os
-import signal
 import sys
-import threading
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 
 from planner.cli.commands import EXIT_USAGE
+from planner.cli.interrupts import Terminated, terminating_raises
 from planner.cli.parser import build_parser
 from planner.exceptions import PlannerError
-
-TERMINATING = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP") if hasattr(signal, name))
-
-
-class Terminated(KeyboardInterrupt):
-    """Raised in the main thread by SIGTERM/SIGHUP: cleanup written for Ctrl-C runs for them too."""
-
-    def __init__(self, signum: int) -> None:
-        super().__init__(f"terminated by signal {signum}")
-        self.signum = signum
-
-
-def _raise_terminated(signum: int, frame: object) -> None:
-    raise Terminated(signum)
-
-
-@contextlib.contextmanager
-def terminating_raises() -> Iterator[None]:
-    """While the block runs, SIGTERM and SIGHUP raise :class:`Terminated` (main thread only).
-
-    Python's default for them is to die at once, skipping ``finally`` blocks, so the atomic
-    writer's temporary file would be left behind. The previous handlers come back after.
-    """
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = {s: signal.signal(s, _raise_terminated) for s in TERMINATING}
-    try:
-        yield
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
-
 
 OPTIONAL = {"meshcat": "viz", "matplotlib": "viz"}  # optional module -> the extra that installs it
 

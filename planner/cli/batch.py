@@ -5,8 +5,9 @@ Input: a JSON-lines file (one saved problem per line, the format of
 (``*.json``, in name order). Output directory: ``<name>.json`` per plan that
 succeeded (all plans with ``--accept-unconverged``), each written atomically as
 soon as it finishes, and ``summary.json`` (problem, status, cost, time) at the
-end or on Ctrl-C. Exit 0 when every plan succeeded, 1 otherwise, 130 when
-interrupted, 2 on bad input.
+end or on Ctrl-C. Interrupted, the summary lists exactly the files this run wrote
+(writing a file and recording it are one step that Ctrl-C waits for). Exit 0 when
+every plan succeeded, 1 otherwise, 130 when interrupted, 2 on bad input.
 """
 
 from __future__ import annotations
@@ -88,6 +89,7 @@ def _output_dir(text: str) -> Path:
 def cmd_batch(args: argparse.Namespace) -> int:
     """Plan every problem of the input; write files as they finish and a summary at the end."""
     from planner._files import write_json_atomic
+    from planner.cli.interrupts import interrupts_held
     from planner.solvers.batch import batch_items
     from planner.solvers.dispatch import solve
     from planner.solvers.executor import connect
@@ -103,11 +105,14 @@ def cmd_batch(args: argparse.Namespace) -> int:
     clock = time.perf_counter()
 
     def on_item(item) -> None:
-        if item.result is not None and (item.success or args.accept_unconverged):
-            target = out / f"{item.name}.json"
-            item.result.save(target)
-            written[item.index] = target.name
-        finished[item.index] = item
+        # Writing the file and recording it are one step for Ctrl-C (held until both are done):
+        # the summary lists every file on disk, and a file is on disk only once complete.
+        with interrupts_held():
+            if item.result is not None and (item.success or args.accept_unconverged):
+                target = out / f"{item.name}.json"
+                item.result.save(target)
+                written[item.index] = target.name
+            finished[item.index] = item
         bar.update(1)
 
     interrupted = False

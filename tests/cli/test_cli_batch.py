@@ -139,6 +139,13 @@ def test_a_missing_input_is_one_line_and_exit_2(tmp_path, capsys):
 
 
 def test_ctrl_c_leaves_complete_files_and_a_summary(tmp_path):
+    """A real Ctrl-C to a real batch, sent as soon as its first plan file exists.
+
+    The contract: exit 130, ``summary.json`` says incomplete, the plan files on disk are
+    exactly the ones its rows name (writing a file and recording it are one step that
+    Ctrl-C waits for, see the next test), each complete, and no temporary file is left.
+    At least one plan finished (a file exists) and not all 40 (the signal comes first).
+    """
     path = tmp_path / "many.jsonl"
     path.write_text("".join(json.dumps(d) + "\n" for d in _problems(40, samples=101)))
     out = tmp_path / "out"
@@ -166,6 +173,43 @@ def test_ctrl_c_leaves_complete_files_and_a_summary(tmp_path):
     for f in files:  # every trajectory file is complete (written atomically)
         assert load_result(f).success
     assert not [p for p in out.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_ctrl_c_right_after_a_file_is_written_still_lists_it(tmp_path, capsys, monkeypatch):
+    """The race that made the test above flaky, made certain: SIGINT lands just as a save ends.
+
+    The real save runs, then this process sends itself a real SIGINT before cmd_batch can
+    record the file; the summary must still name it (before the fix it did not).
+    """
+    from planner.model.result import Result
+
+    path = tmp_path / "few.jsonl"
+    path.write_text("".join(json.dumps(d) + "\n" for d in _problems(3)))
+    save = Result.save
+
+    def save_then_interrupt(self, target):
+        save(self, target)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    monkeypatch.setattr(Result, "save", save_then_interrupt)
+    out = tmp_path / "out"
+    code = main(["batch", str(path), "--out", str(out), "--workers", "1"])
+    err = capsys.readouterr().err
+    assert code == 130 and "batch interrupted: 1 of 3 finished" in err
+    summary = json.loads((out / "summary.json").read_text())
+    assert [r["file"] for r in summary["rows"]] == ["few-0001.json"]
+    assert sorted(p.name for p in out.glob("few-*.json")) == ["few-0001.json"]
+
+
+def test_a_signal_in_a_held_step_is_delivered_after_it():
+    from planner.cli.interrupts import interrupts_held
+
+    steps = []
+    with pytest.raises(KeyboardInterrupt), interrupts_held():
+        os.kill(os.getpid(), signal.SIGINT)
+        steps.append("after the signal")  # still runs: the signal is held
+    assert steps == ["after the signal"]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # put back
 
 
 def test_starts_spread_over_the_cluster_give_the_same_plan(cluster):

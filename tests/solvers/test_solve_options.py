@@ -9,7 +9,7 @@ from planner.solvers.dispatch import solve
 
 def test_callback_and_time_limit_are_sqp_only():
     for kwargs in ({"callback": print}, {"time_limit": 1.0}):
-        with pytest.raises(InvalidInputError, match="callback and time_limit need method 'sqp'.*'slsqp'"):
+        with pytest.raises(InvalidInputError, match=r"callback and time_limit need method 'sqp'.*'slsqp'"):
             solve(example1("unconstrained"), method="slsqp", **kwargs)
 
 
