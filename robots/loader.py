@@ -83,7 +83,8 @@ def _load_example(name: str, joints: list[str] | None, reference: np.ndarray | N
     """An example-robot-data robot; its loader's or Pinocchio's own errors become one RobotLoadError.
 
     Some entries do not load with the installed example-robot-data and Pinocchio (so100's
-    model has two frames named "gripper", which Pinocchio's model reduction refuses): the
+    model has two frames named "gripper", which Pinocchio's model reduction refuses; cassie
+    needs an SDF reader this Pinocchio lacks): the
     message names the robot and the library's reason instead of a traceback.
     """
     from example_robot_data.robots_loader import loader
@@ -108,7 +109,7 @@ def _load_example(name: str, joints: list[str] | None, reference: np.ndarray | N
         )
     except InvalidInputError:  # ours already (mimic joints, a bad joint list): as it is
         raise
-    except (ValueError, RuntimeError, OSError, IndexError, KeyError, AttributeError) as exc:
+    except (ValueError, RuntimeError, OSError, ImportError, IndexError, KeyError, AttributeError) as exc:
         reason = " ".join(str(exc).split()) or type(exc).__name__
         raise RobotLoadError(
             f"example-robot-data robot '{name}' cannot be loaded here ({reason}); "
