@@ -50,23 +50,27 @@ def _report(command: str, result, accepted: bool, args: argparse.Namespace, save
 
 def cmd_plan(args: argparse.Namespace) -> int:
     """Plan, print, optionally save; exit 1 when the plan did not succeed."""
-    from planner.cli.search import scheduler_client, search_options
+    from planner.cli.search import SEARCH_KEYS, scheduler_client, search_options
     from planner.solvers.dispatch import solve
 
     check_outputs(args, "out", "html", "save-problem")  # every output fails before the solve
-    search = search_options(args)
     problem = problem_from_args(args)
+    file_solver = dict(getattr(args, "file_solver", None) or {})
+    search = search_options(args, file_solver)  # with the file's terms = "auto"
     if args.html is not None or args.replay:  # bad viewing options fail before the solve, not after
         from planner.viz import check_html_path, check_replay_options
 
         check_replay_options(args.speed, None)
         if args.html is not None:
             check_html_path(args.html)
-    if args.save_problem is not None:
-        problem.save(args.save_problem)  # before solving: a failing case can be replayed
+    if args.save_problem is not None:  # before solving: a failing case can be replayed
+        from planner._files import write_json_atomic
+
+        saved = {k: search[k] for k in SEARCH_KEYS if k in search}  # terms = "auto" is kept
+        write_json_atomic({**problem.to_dict(), **saved}, args.save_problem)
     if args.initial_guess_only:
         return _initial_guess(problem, args)
-    options = dict(getattr(args, "file_solver", None) or {})
+    options = {k: v for k, v in file_solver.items() if k not in SEARCH_KEYS}
     options.update(
         {k: getattr(args, k) for k in ("method", "maxiter", "resample") if getattr(args, k) is not None}
     )

@@ -12,6 +12,7 @@ import json
 
 from planner._files import check_output_path
 from planner.cli.args import parse_values
+from planner.cli.search import SEARCH_KEYS
 from planner.exceptions import InvalidInputError
 
 EXIT_OK = 0
@@ -43,6 +44,7 @@ def cmd_check(args: argparse.Namespace) -> int:
 
     spec = read_spec(args.problem)
     problem = spec.build()
+    search = {k: spec.solver.pop(k) for k in SEARCH_KEYS if k in spec.solver}
     solver = {"method": METHODS[0], "maxiter": None, "tol": None, "refine": 0, "resample": 0, **spec.solver}
     try:
         check_options(**solver)
@@ -54,13 +56,19 @@ def cmd_check(args: argparse.Namespace) -> int:
         equalities = problem_equalities(problem)
     except InvalidInputError as exc:
         raise InvalidInputError(f"{args.problem}: {exc}") from None
-    print("ok: " + describe(problem, costs, constraints + equalities))
+    print("ok: " + describe(problem, costs, constraints + equalities, search))
     return EXIT_OK
 
 
-def describe(problem, costs: list, constraints: list) -> str:
-    """One line: robot, joints, time, terms, samples, costs and constraints."""
+def describe(problem, costs: list, constraints: list, search: dict | None = None) -> str:
+    """One line: robot, joints, time, terms (K, or "auto" and its settings), samples, costs, constraints."""
+    from planner.cli.search import DEFAULT_MAX_TERMS, DEFAULT_TERMS_TOL
+
     p = problem
+    terms = f"K = {p.terms}"
+    if (search or {}).get("terms") == "auto":
+        top, tol = search.get("max_terms", DEFAULT_MAX_TERMS), search.get("terms_tol", DEFAULT_TERMS_TOL)
+        terms = f"K = auto (1..{top}, stop below {tol:g} relative decrease)"
     if p.tf_range is not None:
         time = f"tf free in [{p.tf_range[0]:g}, {p.tf_range[1]:g}] s"
     else:
@@ -69,7 +77,7 @@ def describe(problem, costs: list, constraints: list) -> str:
     kinds = ", ".join(c.name for c in constraints) or "none"
     return (
         f"{p.robot.source or p.robot.name}, {p.n} joints ({', '.join(p.robot.joints)}), {time}, "
-        f"K = {p.terms}, {p.samples} samples; costs: {names}; constraints: {kinds}"
+        f"{terms}, {p.samples} samples; costs: {names}; constraints: {kinds}"
     )
 
 

@@ -32,8 +32,9 @@ def read_spec(path: str):
             problem = Problem.from_dict(doc, path)
             fields = {f.name: getattr(problem, f.name) for f in dataclasses.fields(problem) if f.init}
             robot = fields.pop("robot")
+            search = Problem.search_options(doc, path)  # terms = "auto": solve options
             return ProblemSpec(
-                robot.source or robot.name, list(robot.joints), fields, source=path, loaded=robot
+                robot.source or robot.name, list(robot.joints), fields, search, source=path, loaded=robot
             )
     spec = read_problem_file(path)
     _check_method(spec)

@@ -85,9 +85,17 @@ def add_search_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
-def search_options(args: argparse.Namespace) -> dict[str, Any]:
-    """solve() keywords of the options (without ``client``); InvalidInputError for a bad combination."""
-    auto = args.terms == "auto"
+SEARCH_KEYS = ("terms", "max_terms", "terms_tol")  # a problem file's terms = "auto" options
+
+
+def search_options(args: argparse.Namespace, file: dict | None = None) -> dict[str, Any]:
+    """solve() keywords of the options (without ``client``); InvalidInputError for a bad combination.
+
+    ``file``: a problem file's solver options; its terms = "auto" (with max_terms, terms_tol)
+    applies unless ``--terms K`` is given, and the flags override its values.
+    """
+    file = {k: v for k, v in (file or {}).items() if k in SEARCH_KEYS}
+    auto = args.terms == "auto" or (args.terms is None and file.get("terms") == "auto")
     if not auto and (args.max_terms is not None or args.terms_tol is not None):
         raise InvalidInputError("--max-terms and --terms-tol need --terms auto")
     if args.workers is not None and args.scheduler:
@@ -97,8 +105,9 @@ def search_options(args: argparse.Namespace) -> dict[str, Any]:
     out: dict[str, Any] = {}
     if auto:
         out["terms"] = "auto"
-        out["max_terms"] = DEFAULT_MAX_TERMS if args.max_terms is None else args.max_terms
-        out["terms_tol"] = DEFAULT_TERMS_TOL if args.terms_tol is None else args.terms_tol
+        top, tol = file.get("max_terms", DEFAULT_MAX_TERMS), file.get("terms_tol", DEFAULT_TERMS_TOL)
+        out["max_terms"] = top if args.max_terms is None else args.max_terms
+        out["terms_tol"] = tol if args.terms_tol is None else args.terms_tol
     if args.starts > 1:
         out.update(starts=args.starts, seed=args.seed, workers=args.workers)
     return out

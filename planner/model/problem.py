@@ -25,7 +25,7 @@ from planner.model.objective import IntegralCost, TerminalCost, check_problem_co
 from planner.model.obstacles import Obstacle
 from planner.model.problem_checks import MAX_JOINT_VALUE, validate_geometry, validate_goal
 from planner.model.problem_file import WHAT as PROBLEM_WHAT
-from planner.model.problem_file import read_problem, read_robot
+from planner.model.problem_file import read_problem, read_robot, read_search
 from planner.model.resolution import check_resolution
 from planner.model.targets import FrameTarget, ViaPoint
 
@@ -190,10 +190,20 @@ class Problem:
         except InvalidInputError as exc:
             raise type(exc)(f"{PROBLEM_WHAT} '{path}': {exc}") from None
         fields = read_problem(checked, robot.joints)
+        read_search(checked)  # terms = "auto" with bad max_terms / terms_tol fails here too
         try:
             return cls(robot, **fields)
         except InvalidInputError as exc:
             raise type(exc)(f"{PROBLEM_WHAT} '{path}': {exc}") from None
+
+    @staticmethod
+    def search_options(doc: object, path: object = "<dict>") -> dict:
+        """The solve() options a saved problem document carries: ``{"terms": "auto", ...}`` or {}.
+
+        A document with ``"terms": "auto"`` loads as a K = 1 Problem; solve it with these
+        options (``fourier-plan plan`` and ``batch`` do) to run the terms search.
+        """
+        return read_search(Document.of(doc, PROBLEM_WHAT, path, PROBLEM_FORMAT, VERSION))  # type: ignore[arg-type]
 
     def save(self, path) -> None:
         """Save as JSON, atomically (:meth:`load` reads it back): a failing case can be replayed."""

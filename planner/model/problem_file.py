@@ -19,10 +19,12 @@ WHAT = "problem file"
 LIMITS = ("torque_limits", "velocity_limits", "accel_limits", "jerk_limits")
 VECTORS = ("q0", "qf", "qd0", "qdf", "qdd0", "qddf", "weights", "posture", "terminal_q", "terminal_qd")
 WHOLE = {"terms": 0, "samples": 3, "check_factor": 1}
+SEARCH = ("max_terms", "terms_tol")  # with terms = "auto": solve() options, not Problem fields
 NUMBERS = ("t0", "accel_weight", "time_weight", "clearance", "posture_weight")
 FLAGS = ("state_box", "position_limits", "fixed_base")
 KEYS = ("format", "version", "robot", "joints", "locked_configuration", "tf", "tf_range", "obstacles")
 KEYS += ("self_collision", "goal", "via_points", "costs", *LIMITS, *VECTORS, *WHOLE, *NUMBERS, *FLAGS)
+KEYS += SEARCH
 
 
 def _target(doc: Document) -> FrameTarget:
@@ -94,8 +96,11 @@ def read_problem(doc: Document, joints: tuple[str, ...]) -> dict:
     if "q0" not in fields:
         doc.array("q0", (n,), note)  # absent or null: say what belongs there
     for key, minimum in WHOLE.items():
-        if key in doc:
-            fields[key] = doc.whole(key, minimum)
+        if key == "terms" and doc.raw(key, "", None) == "auto":
+            fields[key] = 1  # the search starts at K = 1 (read_search has its options)
+        elif key in doc:
+            detail = ' >= 0 or "auto"' if key == "terms" else ""
+            fields[key] = doc.whole(key, minimum, detail=detail)
     for key in NUMBERS:
         if key in doc:
             fields[key] = doc.number(key)
@@ -121,3 +126,25 @@ def read_problem(doc: Document, joints: tuple[str, ...]) -> dict:
     if doc.raw("costs", "", None) is not None:
         fields["costs"] = doc.numbers("costs")
     return fields
+
+
+def read_search(doc: Document) -> dict:
+    """solve() options of a problem document: terms="auto" with max_terms / terms_tol, else {}.
+
+    ``terms = "auto"`` (the paper's criterion: add terms until J stops improving) is a way
+    to solve, not a field of the Problem: the Problem gets K = 1, where the search starts.
+    """
+    auto = doc.raw("terms", "", None) == "auto"
+    given = [k for k in SEARCH if k in doc]
+    if given and not auto:
+        raise doc.invalid(
+            f"'{given[0]}' needs terms = \"auto\" (got terms = {shown(doc.raw('terms', '', 2))})"
+        )
+    if not auto:
+        return {}
+    out: dict = {"terms": "auto"}
+    if "max_terms" in doc:
+        out["max_terms"] = doc.whole("max_terms", 1)
+    if "terms_tol" in doc:
+        out["terms_tol"] = doc.number("terms_tol", at_least=0.0, unit=" (relative)")
+    return out

@@ -10,7 +10,6 @@ and what is allowed; an unknown key gets the closest valid one suggested.
 
 from __future__ import annotations
 
-import difflib
 import json
 import math
 import sys
@@ -21,6 +20,17 @@ from typing import Any
 
 from planner.exceptions import InvalidInputError
 from planner.model.objective import ALIASES
+from planner.model.problem_values import (
+    bad,
+    boolean,
+    check_keys,
+    is_number,
+    number,
+    numbers,
+    show,
+    string,
+    whole,
+)
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -41,83 +51,11 @@ VIA_KEYS = ("time", "q", "position", "frame")
 JOINT_VECTORS = ("q0", "qf", "qd0", "qdf", "qdd0", "qddf", "posture", "terminal_q", "terminal_qd")
 TOP_KEYS = (
     "robot", "joints", "fixed_base", "degrees", *JOINT_VECTORS, "t0", "tf", "tf_max", "tf_min",
-    "terms", "samples", "check_factor", "state_box", "weights", "accel_weight", "time_weight",
-    "posture_weight", "method", "limits", "costs", "obstacles", "clearance", "self_collision",
-    "goal", "via", "solver",
+    "terms", "max_terms", "terms_tol", "samples", "check_factor", "state_box", "weights",
+    "accel_weight", "time_weight", "posture_weight", "method", "limits", "costs", "obstacles",
+    "clearance", "self_collision", "goal", "via", "solver",
 )  # fmt: skip
 DEG = math.pi / 180.0
-
-
-def _show(value: object) -> str:
-    """A value as the file would spell it, cut short."""
-    if isinstance(value, bool):
-        text = "true" if value else "false"
-    elif isinstance(value, str):
-        text = json.dumps(value)
-    elif isinstance(value, (list, tuple)):
-        text = "[" + ", ".join(_show(v) for v in value) + "]"
-    elif isinstance(value, Mapping):
-        text = "{" + ", ".join(f"{k} = {_show(v)}" for k, v in value.items()) + "}"
-    else:
-        text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def _bad(path: str, value: object, allowed: str) -> InvalidInputError:
-    count = ""
-    if isinstance(value, list) and value and all(_is_number(v) for v in value):
-        count = f"has {len(value)} value{'s' if len(value) != 1 else ''}; "
-    return InvalidInputError(f"{path} = {_show(value)}: {count}must be {allowed}")
-
-
-def _check_keys(table: Mapping, allowed: tuple[str, ...], where: str) -> None:
-    for key in table:
-        if key not in allowed:
-            close = difflib.get_close_matches(str(key), allowed, n=1, cutoff=0.6)
-            hint = f" (did you mean '{close[0]}'?)" if close else ""
-            path = f"{where}.{key}" if where else str(key)
-            raise InvalidInputError(f"unknown key '{path}'{hint}; allowed here: {', '.join(allowed)}")
-
-
-def _is_number(v: object) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-
-def _number(v: object, path: str, *, lo: float | None = None, strict: bool = False, unit: str = "") -> float:
-    bound = "" if lo is None else (f" > {lo:g}" if strict else f" >= {lo:g}")
-    allowed = f"a finite number{bound}{f' [{unit}]' if unit else ''}"
-    if not _is_number(v) or not math.isfinite(v):
-        raise _bad(path, v, allowed)
-    if lo is not None and (v <= lo if strict else v < lo):
-        raise _bad(path, v, allowed)
-    return float(v)
-
-
-def _whole(v: object, path: str, lo: int, odd: bool = False) -> int:
-    allowed = f"{'an odd' if odd else 'a'} whole number >= {lo}"
-    if not isinstance(v, int) or isinstance(v, bool) or v < lo or (odd and v % 2 == 0):
-        raise _bad(path, v, allowed)
-    return int(v)
-
-
-def _bool(v: object, path: str) -> bool:
-    if not isinstance(v, bool):
-        raise _bad(path, v, "true or false")
-    return v
-
-
-def _string(v: object, path: str, what: str = "a string") -> str:
-    if not isinstance(v, str) or not v:
-        raise _bad(path, v, what)
-    return v
-
-
-def _numbers(v: object, path: str, size: int, allowed: str, finite: bool = True) -> list[float]:
-    if not isinstance(v, list) or len(v) != size or not all(_is_number(x) for x in v):
-        raise _bad(path, v, allowed)
-    if finite and not all(math.isfinite(x) for x in v):
-        raise _bad(path, v, allowed)
-    return [float(x) for x in v]
 
 
 @dataclass
@@ -198,20 +136,20 @@ def _parse(doc: object, source: str, robot_loader: Callable | None) -> ProblemSp
     import robots
 
     if not isinstance(doc, Mapping):
-        raise InvalidInputError(f"the document must be a table of keys, got {_show(doc)}")
-    _check_keys(doc, TOP_KEYS, "")
+        raise InvalidInputError(f"the document must be a table of keys, got {show(doc)}")
+    check_keys(doc, TOP_KEYS, "")
     if "robot" not in doc:
         raise InvalidInputError("missing key 'robot' (a URDF path, 'two-link' or an example-robot-data name)")
-    spec = ProblemSpec(_string(doc["robot"], "robot", "a robot name or URDF path"), source=source)
+    spec = ProblemSpec(string(doc["robot"], "robot", "a robot name or URDF path"), source=source)
     if "joints" in doc:
         joints = doc["joints"]
         if not isinstance(joints, list) or not joints or not all(isinstance(j, str) and j for j in joints):
-            raise _bad("joints", joints, "a list of joint names")
+            raise bad("joints", joints, "a list of joint names")
         spec.joints = list(joints)
-    degrees = _bool(doc.get("degrees", False), "degrees")
+    degrees = boolean(doc.get("degrees", False), "degrees")
     f = spec.fields
     if "fixed_base" in doc:
-        f["fixed_base"] = _bool(doc["fixed_base"], "fixed_base")
+        f["fixed_base"] = boolean(doc["fixed_base"], "fixed_base")
     load = robot_loader or robots.load
     robot = spec.loaded = load(spec.robot, joints=spec.joints)
     n, names = robot.n, robot.joints
@@ -221,44 +159,43 @@ def _parse(doc: object, source: str, robot_loader: Callable | None) -> ProblemSp
     for key in JOINT_VECTORS:
         if key in doc:
             u = {"qd": "/s", "qdd": "/s^2"}.get(key.rstrip("0f").replace("terminal_", ""), "")
-            values = _numbers(doc[key], key, n, f"a list of {per_joint} [{unit}{u}]")
+            values = numbers(doc[key], key, n, f"a list of {per_joint} [{unit}{u}]")
             f[key] = [v * scale for v in values]
     if "q0" not in f:
         raise InvalidInputError("missing key 'q0' (initial joint positions)")
     if "t0" in doc:
-        f["t0"] = _number(doc["t0"], "t0", unit="s")
+        f["t0"] = number(doc["t0"], "t0", unit="s")
     if "tf" in doc and "tf_max" in doc:
         raise InvalidInputError("give tf (a fixed final time) or tf_max (a free one), not both")
     if "tf" in doc:
-        f["tf"] = _number(doc["tf"], "tf", lo=0.0, strict=True, unit="s")
+        f["tf"] = number(doc["tf"], "tf", lo=0.0, strict=True, unit="s")
     if "tf_max" in doc:
-        hi = _number(doc["tf_max"], "tf_max", lo=0.0, strict=True, unit="s")
-        lo = _number(doc.get("tf_min", 0.01), "tf_min", lo=0.0, strict=True, unit="s")
+        hi = number(doc["tf_max"], "tf_max", lo=0.0, strict=True, unit="s")
+        lo = number(doc.get("tf_min", 0.01), "tf_min", lo=0.0, strict=True, unit="s")
         if lo > hi:
-            raise _bad("tf_min", lo, f"<= tf_max = {hi:g} [s]")
+            raise bad("tf_min", lo, f"<= tf_max = {hi:g} [s]")
         f["tf_range"] = (lo, hi)
     elif "tf_min" in doc:
         raise InvalidInputError("tf_min needs tf_max (a free final time)")
-    if "terms" in doc:
-        f["terms"] = _whole(doc["terms"], "terms", 0)
+    _terms(doc, f, spec.solver)
     if "samples" in doc:
-        f["samples"] = _whole(doc["samples"], "samples", 3, odd=True)
+        f["samples"] = whole(doc["samples"], "samples", 3, odd=True)
     if "check_factor" in doc:
-        f["check_factor"] = _whole(doc["check_factor"], "check_factor", 1)
+        f["check_factor"] = whole(doc["check_factor"], "check_factor", 1)
     if "state_box" in doc:
-        f["state_box"] = _bool(doc["state_box"], "state_box")
+        f["state_box"] = boolean(doc["state_box"], "state_box")
     if "weights" in doc:
-        w = _numbers(doc["weights"], "weights", n, f"a list of {per_joint}, each >= 0")
+        w = numbers(doc["weights"], "weights", n, f"a list of {per_joint}, each >= 0")
         if any(v < 0 for v in w):
-            raise _bad("weights", doc["weights"], f"a list of {per_joint}, each >= 0")
+            raise bad("weights", doc["weights"], f"a list of {per_joint}, each >= 0")
         f["weights"] = w
     for key in ("accel_weight", "time_weight", "posture_weight"):
         if key in doc:
-            f[key] = _number(doc[key], key, lo=0.0)
+            f[key] = number(doc[key], key, lo=0.0)
     if "clearance" in doc:
-        f["clearance"] = _number(doc["clearance"], "clearance", lo=0.0, unit="m")
+        f["clearance"] = number(doc["clearance"], "clearance", lo=0.0, unit="m")
     if "method" in doc:
-        spec.solver["method"] = _string(doc["method"], "method", 'a solver name such as "sqp"')
+        spec.solver["method"] = string(doc["method"], "method", 'a solver name such as "sqp"')
     _limits(doc, f, n, per_joint, degrees)
     _costs(doc, f)
     _geometry(doc, f)
@@ -267,21 +204,41 @@ def _parse(doc: object, source: str, robot_loader: Callable | None) -> ProblemSp
     return spec
 
 
+def _terms(doc: Mapping, f: dict, solver: dict) -> None:
+    """terms = K, or "auto" (solver options; the Problem starts at K = 1) with max_terms, terms_tol."""
+    auto = doc.get("terms") == "auto"
+    v = doc.get("terms", 2)
+    if not auto and (not isinstance(v, int) or isinstance(v, bool) or v < 0):
+        raise bad("terms", v, 'a whole number >= 0 or "auto"')
+    for key in ("max_terms", "terms_tol"):
+        if key in doc and not auto:
+            raise InvalidInputError(f'{key} needs terms = "auto" (got terms = {show(v)})')
+    if auto:
+        f["terms"] = 1
+        solver["terms"] = "auto"
+        if "max_terms" in doc:
+            solver["max_terms"] = whole(doc["max_terms"], "max_terms", 1)
+        if "terms_tol" in doc:
+            solver["terms_tol"] = number(doc["terms_tol"], "terms_tol", lo=0.0, unit="relative")
+    elif "terms" in doc:
+        f["terms"] = int(v)
+
+
 def _table(doc: Mapping, key: str) -> Mapping:
     table = doc.get(key, {})
     if not isinstance(table, Mapping):
-        raise _bad(key, table, "a table ([" + key + "])")
+        raise bad(key, table, "a table ([" + key + "])")
     return table
 
 
 def _limits(doc: Mapping, f: dict, n: int, per_joint: str, degrees: bool) -> None:
     table = _table(doc, "limits")
-    _check_keys(table, tuple(LIMIT_KEYS), "limits")
+    check_keys(table, tuple(LIMIT_KEYS), "limits")
     for key, value in table.items():
         name, unit, angular = LIMIT_KEYS[key]
         path = f"limits.{key}"
         if key == "position":
-            f[name] = _bool(value, path)
+            f[name] = boolean(value, path)
             continue
         u = unit.replace("rad", "deg") if degrees and angular else unit
         allowed = (
@@ -290,23 +247,19 @@ def _limits(doc: Mapping, f: dict, n: int, per_joint: str, degrees: bool) -> Non
         if isinstance(value, bool):
             f[name] = value
             continue
-        values = [value] if _is_number(value) else value
-        if (
-            not isinstance(values, list)
-            or len(values) not in {1, n}
-            or not all(_is_number(v) for v in values)
-        ):
-            raise _bad(path, value, allowed)
+        values = [value] if is_number(value) else value
+        if not isinstance(values, list) or len(values) not in {1, n} or not all(is_number(v) for v in values):
+            raise bad(path, value, allowed)
         if any(math.isnan(v) or v <= 0 for v in values):
-            raise _bad(path, value, allowed)
+            raise bad(path, value, allowed)
         scaled = [v * (DEG if degrees and angular else 1.0) for v in values]
-        f[name] = scaled[0] if _is_number(value) else scaled
+        f[name] = scaled[0] if is_number(value) else scaled
 
 
 def _costs(doc: Mapping, f: dict) -> None:
     table = _table(doc, "costs")
-    _check_keys(table, COST_KEYS, "costs")
-    costs = {key: _number(value, f"costs.{key}", lo=0.0) for key, value in table.items()}
+    check_keys(table, COST_KEYS, "costs")
+    costs = {key: number(value, f"costs.{key}", lo=0.0) for key, value in table.items()}
     if costs:
         f["costs"] = costs
 
@@ -317,7 +270,7 @@ def _geometry(doc: Mapping, f: dict) -> None:
     if "obstacles" in doc:
         items = doc["obstacles"]
         if not isinstance(items, list):
-            raise _bad("obstacles", items, "a list of obstacle tables ([[obstacles]])")
+            raise bad("obstacles", items, "a list of obstacle tables ([[obstacles]])")
         obstacles = []
         for k, item in enumerate(items):
             try:
@@ -331,12 +284,12 @@ def _geometry(doc: Mapping, f: dict) -> None:
             isinstance(p, list) and len(p) == 2 and all(isinstance(s, str) and s for s in p) for p in pairs
         )
         if not ok:
-            raise _bad("self_collision", pairs, 'a list of link-name pairs, e.g. [["link_a", "link_b"]]')
+            raise bad("self_collision", pairs, 'a list of link-name pairs, e.g. [["link_a", "link_b"]]')
         f["self_collision"] = [tuple(p) for p in pairs]
 
 
 def _point(v: object, path: str, unit: str) -> list[float]:
-    return _numbers(v, path, 3, f"a list of 3 finite numbers [{unit}]")
+    return numbers(v, path, 3, f"a list of 3 finite numbers [{unit}]")
 
 
 def _goal(doc: Mapping, f: dict, n: int, scale: float, per_joint: str, unit: str) -> None:
@@ -345,11 +298,11 @@ def _goal(doc: Mapping, f: dict, n: int, scale: float, per_joint: str, unit: str
     frame = None
     if "goal" in doc:
         goal = _table(doc, "goal")
-        _check_keys(goal, GOAL_KEYS, "goal")
+        check_keys(goal, GOAL_KEYS, "goal")
         for key in ("frame", "position"):
             if key not in goal:
                 raise InvalidInputError(f"missing key 'goal.{key}' (the goal needs frame and position)")
-        frame = _string(goal["frame"], "goal.frame", "a frame name of the robot")
+        frame = string(goal["frame"], "goal.frame", "a frame name of the robot")
         position = _point(goal["position"], "goal.position", "m")
         if "rpy" in goal:
             rpy = [v * scale for v in _point(goal["rpy"], "goal.rpy", unit)]
@@ -359,26 +312,26 @@ def _goal(doc: Mapping, f: dict, n: int, scale: float, per_joint: str, unit: str
     if "via" in doc:
         vias = doc["via"]
         if not isinstance(vias, list):
-            raise _bad("via", vias, "a list of via-point tables ([[via]])")
+            raise bad("via", vias, "a list of via-point tables ([[via]])")
         points = []
         for k, via in enumerate(vias):
             path = f"via[{k}]"
             if not isinstance(via, Mapping):
-                raise _bad(path, via, "a table with time and q, or time and position")
-            _check_keys(via, VIA_KEYS, path)
+                raise bad(path, via, "a table with time and q, or time and position")
+            check_keys(via, VIA_KEYS, path)
             if "time" not in via:
                 raise InvalidInputError(f"missing key '{path}.time' [s]")
-            t = _number(via["time"], f"{path}.time", unit="s")
+            t = number(via["time"], f"{path}.time", unit="s")
             if ("q" in via) == ("position" in via):
                 raise InvalidInputError(f"{path} needs exactly one of q (joint values) or position [m]")
             if "q" in via:
-                q = _numbers(via["q"], f"{path}.q", n, f"a list of {per_joint} [{unit}]")
+                q = numbers(via["q"], f"{path}.q", n, f"a list of {per_joint} [{unit}]")
                 points.append(ViaPoint(t, q=[v * scale for v in q]))
             else:
                 name = via.get("frame", frame)
                 if name is None:
                     raise InvalidInputError(f"missing key '{path}.frame' (or give [goal] a frame)")
-                name = _string(name, f"{path}.frame", "a frame name of the robot")
+                name = string(name, f"{path}.frame", "a frame name of the robot")
                 target = FrameTarget(name, _point(via["position"], f"{path}.position", "m"))
                 points.append(ViaPoint(t, target=target))
         f["via_points"] = points
@@ -386,10 +339,10 @@ def _goal(doc: Mapping, f: dict, n: int, scale: float, per_joint: str, unit: str
 
 def _solver(doc: Mapping, out: dict) -> None:
     table = _table(doc, "solver")
-    _check_keys(table, tuple(SOLVER_KEYS), "solver")
+    check_keys(table, tuple(SOLVER_KEYS), "solver")
     for key, value in table.items():
         path, kind = f"solver.{key}", SOLVER_KEYS[key]
         if kind == "positive":
-            out[key] = _number(value, path, lo=0.0, strict=True)
+            out[key] = number(value, path, lo=0.0, strict=True)
         else:
-            out[key] = _whole(value, path, 1 if kind == "whole" else 0)
+            out[key] = whole(value, path, 1 if kind == "whole" else 0)

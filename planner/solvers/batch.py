@@ -77,7 +77,8 @@ def run_problem(task: BatchTask) -> Result:
     if task.error is not None:
         raise ValueError(task.error)
     problem = _problem_of(json.dumps(task.document, sort_keys=True))
-    return task.solve_one(problem, **task.options)
+    search = Problem.search_options(task.document)  # a document's terms = "auto"
+    return task.solve_one(problem, **{**task.options, **search})
 
 
 def item_of(outcome: Outcome, name: str) -> BatchItem:
