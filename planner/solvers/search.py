@@ -8,7 +8,8 @@ and :mod:`planner.solvers.multistart` (seeded starts on an executor).
 
 from __future__ import annotations
 
-from dataclasses import replace
+import pickle
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -53,6 +54,40 @@ def search(
         return solve_auto_terms(problem, solve_one, auto, x0=x0, **options)
     if x0 is not None:
         raise InvalidInputError("x0 is one start; with starts > 1 the starts are the cubic and seeded ones")
+    if problem.custom_costs and (client is not None or check_workers(workers) > 1):
+        if client is None:
+            _check_sendable(problem.custom_costs)  # Dask serialises with cloudpickle: lambdas go too
+        solve_one = WithCosts(solve_one, tuple(problem.custom_costs))
+        problem = replace(problem, custom_costs=())  # its JSON document goes to the workers
     return solve_multistart(
         problem, solve_one, starts, seed=seed, workers=workers, client=client, auto=auto, **options
     )
+
+
+@dataclass(frozen=True)
+class WithCosts:
+    """``solve_one`` with the problem's Python cost terms put back, in the worker.
+
+    A problem travels to worker processes as its JSON document, which cannot hold
+    callables; the terms travel beside it, pickled with this object.
+    """
+
+    solve_one: SolveOne
+    custom_costs: tuple
+
+    def __call__(self, problem: Problem, **options: Any) -> Result:
+        return self.solve_one(replace(problem, custom_costs=self.custom_costs), **options)
+
+
+def _check_sendable(costs: Any) -> None:
+    """One line when the user's cost callables cannot be pickled to local worker processes."""
+    try:
+        pickle.dumps(tuple(costs))
+    except (pickle.PicklingError, AttributeError, TypeError) as exc:
+        names = ", ".join(c.name for c in costs)
+        reason = " ".join(str(exc).split())
+        raise InvalidInputError(
+            f"the Python cost terms ({names}) cannot be sent to worker processes ({reason}): define their "
+            "functions at the top level of a module (def, not a lambda or a nested function), or give "
+            "workers=1 to run the starts in this process"
+        ) from None
