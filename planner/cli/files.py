@@ -10,17 +10,32 @@ from __future__ import annotations
 import argparse
 import json
 
-from planner._files import check_output_path
 from planner.cli.args import parse_values
+from planner.cli.commands import check_outputs
 from planner.cli.search import SEARCH_KEYS
 from planner.exceptions import InvalidInputError
 
 EXIT_OK = 0
 
 
-def check_writable(path: str) -> None:
-    """Fail before any work when ``--out`` cannot be written (the checks of ``plan --out``)."""
-    check_output_path(path, "--out", probe=True)
+def add_trajectory_input(p: argparse.ArgumentParser) -> None:
+    """The trajectory file a command reads, and ``--robot`` to look at it with another model."""
+    p.add_argument("trajectory", metavar="TRAJ.json", help="trajectory file (fourier-plan plan --out)")
+    p.add_argument("--robot", help="robot spec overriding the one the file names (same joints)")
+
+
+def add_limit_values(g) -> None:
+    """--torque-limit, --velocity-limit, --accel-limit, --jerk-limit: one value or one per joint."""
+    g.add_argument(
+        "--torque-limit", nargs="+", metavar="T", help="|tau| limits [N m]: one or per joint, inf = none"
+    )
+    for name, metavar, what, unit in (
+        ("velocity", "V", "qd", "rad/s"), ("accel", "A", "qdd", "rad/s^2"), ("jerk", "J", "qddd", "rad/s^3"),
+    ):  # fmt: skip
+        g.add_argument(
+            f"--{name}-limit", nargs="+", metavar=metavar,
+            help=f"|{what}| limits [{unit}; {unit.replace('rad', 'deg')} with --degrees]: one or per joint",
+        )  # fmt: skip
 
 
 def add_check_parser(sub) -> None:
@@ -94,11 +109,10 @@ def add_export_parser(sub) -> None:
         "tau_<joint>...; npz: arrays t, q, qd, qdd, tau, joint_names; ros: YAML in the layout of "
         "trajectory_msgs/JointTrajectory.",
     )
-    p.add_argument("trajectory", metavar="TRAJ.json", help="trajectory file (fourier-plan plan --out)")
+    add_trajectory_input(p)
     p.add_argument("--rate", type=float, required=True, metavar="HZ", help="samples per second [Hz]")
     p.add_argument("--format", choices=FORMATS, help="csv, npz or ros (default: from the --out suffix)")
     p.add_argument("--out", required=True, metavar="FILE", help="file to write (.csv, .npz, .yaml)")
-    p.add_argument("--robot", help="robot spec overriding the one the file names (same joints)")
     p.set_defaults(func=cmd_export)
 
 
@@ -108,7 +122,7 @@ def cmd_export(args: argparse.Namespace) -> int:
     from planner.model.result import Result
 
     fmt = export_format(args.out, args.format)
-    check_writable(args.out)
+    check_outputs(args, "out")
     result = Result.load(args.trajectory)
     samples = export(result, args.out, args.rate, fmt=fmt, robot=args.robot)
     print(
@@ -129,17 +143,13 @@ def add_retime_parser(sub) -> None:
         "limits hold on the dense check grid and names the limit that becomes active. The limits are "
         "the ones the plan was made with (or the URDF's), unless given here.",
     )
-    p.add_argument("trajectory", metavar="TRAJ.json", help="trajectory file (fourier-plan plan --out)")
+    add_trajectory_input(p)
     how = p.add_mutually_exclusive_group(required=True)
     how.add_argument("--tf", type=float, metavar="T", help="new final time [s]")
     how.add_argument("--to-limits", action="store_true", help="shortest duration within the limits")
-    p.add_argument("--robot", help="robot spec overriding the one the file names (same joints)")
     p.add_argument("--out", required=True, metavar="FILE", help="write the retimed trajectory file here")
     p.add_argument("--degrees", action="store_true", help="velocity, acceleration, jerk limits in degrees")
-    p.add_argument("--torque-limit", nargs="+", metavar="T", help="|tau| limits [N m]: one or per joint")
-    p.add_argument("--velocity-limit", nargs="+", metavar="V", help="|qd| limits [rad/s]: one or per joint")
-    p.add_argument("--accel-limit", nargs="+", metavar="A", help="|qdd| limits [rad/s^2]: one or per joint")
-    p.add_argument("--jerk-limit", nargs="+", metavar="J", help="|qddd| limits [rad/s^3]: one or per joint")
+    add_limit_values(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_retime)
 
@@ -149,7 +159,7 @@ def cmd_retime(args: argparse.Namespace) -> int:
     from planner.model.result import Result
     from planner.solvers.retime import retime
 
-    check_writable(args.out)
+    check_outputs(args, "out")
     scale = 3.141592653589793 / 180.0 if args.degrees else 1.0
     limits = {}
     for key, name, factor in (

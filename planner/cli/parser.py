@@ -6,7 +6,13 @@ import argparse
 
 from planner.cli.batch import add_batch_parser
 from planner.cli.commands import EXIT_USAGE, cmd_mismatch, cmd_plan, cmd_plot, cmd_replay, cmd_robots
-from planner.cli.files import add_check_parser, add_export_parser, add_retime_parser
+from planner.cli.files import (
+    add_check_parser,
+    add_export_parser,
+    add_limit_values,
+    add_retime_parser,
+    add_trajectory_input,
+)
 from planner.cli.progress import add_progress_arguments
 from planner.cli.search import add_search_arguments, terms_value
 from planner.model.obstacles import CLI_FORMS as CLI_OBSTACLE_FORMS
@@ -90,16 +96,9 @@ def add_motion_arguments(p: argparse.ArgumentParser) -> None:
 def add_constraint_arguments(p: argparse.ArgumentParser) -> None:
     """Limits, obstacles, end-effector goal and via points (options of ``plan``)."""
     g = p.add_argument_group("limits (URDF torque and velocity limits apply unless disabled)")
-    g.add_argument(
-        "--torque-limit", nargs="+", metavar="T", help="|tau| limits [N m]: one or per joint, inf = none"
-    )
+    add_limit_values(g)
     g.add_argument("--no-torque-limits", action="store_true", help="ignore the URDF effort limits")
-    g.add_argument(
-        "--velocity-limit", nargs="+", metavar="V", help="|qd| limits [rad/s] (deg/s with --degrees)"
-    )
     g.add_argument("--no-velocity-limits", action="store_true", help="ignore the URDF velocity limits")
-    g.add_argument("--accel-limit", nargs="+", metavar="A", help="|qdd| limits [rad/s^2]: one or per joint")
-    g.add_argument("--jerk-limit", nargs="+", metavar="J", help="|qddd| limits [rad/s^3]: one or per joint")
     g = p.add_argument_group("obstacles (world frame, metres)")
     g.add_argument("--obstacle", action="append", metavar="SPEC", help=f"repeatable: {CLI_OBSTACLE_FORMS}")
     g.add_argument(
@@ -132,6 +131,15 @@ def add_constraint_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
+def add_result_outputs(p: argparse.ArgumentParser, what: str, failed: str) -> None:
+    """--out, --json, --accept-unconverged of the commands that make a plan (plan, mismatch)."""
+    p.add_argument("--out", help=f"write {what} here")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--accept-unconverged", action="store_true", help=f"exit 0 and write --out even if {failed}"
+    )
+
+
 def add_replay_parser(sub) -> None:
     """The ``replay`` subcommand."""
     p = sub.add_parser(
@@ -142,8 +150,7 @@ def add_replay_parser(sub) -> None:
         "(no network needed) with the animation and meshcat's play/pause/time controls. Obstacles, "
         "the end-effector path and a simulated motion in the file's 'extra' are drawn too.",
     )
-    p.add_argument("trajectory", help="JSON trajectory file (fourier-plan plan --out)")
-    p.add_argument("--robot", help="robot spec overriding the one the file names (same joints)")
+    add_trajectory_input(p)
     p.add_argument("--speed", type=float, default=1.0, help="playback rate (default 1: real time)")
     p.add_argument("--html", metavar="OUT.html", help="write a self-contained HTML animation instead")
     p.add_argument("--fps", type=int, default=30, help="frames per second (default 30)")
@@ -220,17 +227,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--resample", type=int, metavar="R",
         help="if the dense check still fails, re-solve up to R times with the samples doubled",
     )  # fmt: skip
-    plan.add_argument("--out", help="write the JSON trajectory file here")
+    add_result_outputs(plan, "the JSON trajectory file", "the plan failed")
     plan.add_argument(
         "--initial-guess-only", action="store_true",
         help="do not solve: write the initial guess (the cubic) as the trajectory file (with --out)",
     )  # fmt: skip
     plan.add_argument(
         "--save-problem", metavar="FILE", help="also save the problem (planner.io.load_problem)"
-    )
-    plan.add_argument("--json", action="store_true", help="print one JSON object")
-    plan.add_argument(
-        "--accept-unconverged", action="store_true", help="exit 0 and write --out even if the plan failed"
     )
     plan.add_argument(
         "--html", metavar="OUT.html", help="also write the plan as a self-contained HTML animation"
@@ -282,9 +285,5 @@ def _add_mismatch_parser(sub) -> None:
         "--tracking-tol", type=float, metavar="RAD",
         help="stop once sqrt(J/T) is below this [rad] (default 1e-3; 0: never)",
     )  # fmt: skip
-    mis.add_argument("--out", help="write the JSON trajectory file (planned + simulated motion) here")
-    mis.add_argument("--json", action="store_true", help="print one JSON object")
-    mis.add_argument(
-        "--accept-unconverged", action="store_true", help="exit 0 and write --out even if unconverged"
-    )
+    add_result_outputs(mis, "the JSON trajectory file (planned + simulated motion)", "unconverged")
     mis.set_defaults(func=cmd_mismatch)
