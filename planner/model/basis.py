@@ -39,13 +39,22 @@ def hermite_monomials() -> np.ndarray:
     return np.linalg.inv(conditions)
 
 
+@lru_cache(maxsize=CHECK_ORDER + 1)
+def _monomial_factors(order: int) -> tuple[np.ndarray, np.ndarray]:
+    """(factors, powers) with d^order/ds^order s^p = factors[p] s^powers[p] (0 where p < order)."""
+    factors = np.zeros(6)
+    for p in range(order, 6):
+        factors[p] = np.prod(np.arange(p - order + 1, p + 1)) if order else 1.0
+    powers = np.maximum(np.arange(6) - order, 0)
+    factors.setflags(write=False)
+    powers.setflags(write=False)
+    return factors, powers
+
+
 def _monomial_derivatives(s: np.ndarray, order: int) -> np.ndarray:
     """d^order/ds^order of [1, s, ..., s^5] at each s, shape (N, 6)."""
-    out = np.zeros((s.size, 6))
-    for p in range(order, 6):
-        factor = np.prod(np.arange(p - order + 1, p + 1)) if order else 1.0
-        out[:, p] = factor * s ** (p - order)
-    return out
+    factors, powers = _monomial_factors(order)
+    return factors[None, :] * s[:, None] ** powers[None, :]
 
 
 def fourier_derivatives(s: np.ndarray, fourier_terms: int, order: int) -> np.ndarray:

@@ -124,6 +124,8 @@ class NLP:
         rows = rows + ([3] if self.free_final else [])
         self._z_rows = np.array(rows + list(range(6, 6 + 2 * p.terms)), dtype=int)
         self._cache: dict[str, tuple[bytes, Samples]] = {}
+        # What does not depend on x at a fixed final time, per grid (see _kinematic_jacobians).
+        self._constant: dict[tuple[str, str], list[np.ndarray]] = {}
         self._ik: IKResult | None = None if _parent is None else _parent._ik
         self._dense_weights: np.ndarray | None = None
         # The last check grid's samples, keyed by (x, dynamics, constraints): see solvers.certify.
@@ -255,29 +257,61 @@ class NLP:
         if not derivatives:
             tau = inverse_dynamics(robot, self.data, *values[:3], pool=self._pool) if dynamics else None
             return Samples(s, t, T, *values, tau)
-        # E maps one joint's free variables z_i to its coefficient column y_i.
-        E = np.zeros((6 + 2 * self.fourier_terms, self.nz))
-        E[self._z_rows, np.arange(self.nz)] = 1.0
-        E[self._accel_rows, np.arange(len(self._accel_rows))] = T**2
         N, n = values[0].shape
-        eye = np.eye(n)
-        jacs = []
+        D = self._free_maps(grid, bases, T)  # per order, (N, nz): the same for every joint
+        jacs = self._kinematic_jacobians(grid, D, N, n, T)
         if self.free_time:
             dY = np.zeros_like(Y)  # dY/dT at fixed free variables
             dY[1], dY[4] = traj.qd0, traj.qdf
             dY[2], dY[5] = 2 * T * traj.qdd0, 2 * T * traj.qddf
-        for m in range(MAX_ORDER + 1):
-            D = bases[m] @ E / T**m  # (N, nz): same for every joint
-            jac = np.einsum("jk,il->jilk", D, eye).reshape(N, n, n * self.nz)
-            if self.free_time:
-                dT = bases[m] @ dY / T**m - m * values[m] / T
-                jac = np.concatenate([jac, dT[:, :, None]], axis=2)
-            jacs.append(jac)
+            dT = [bases[m] @ dY / T**m - m * values[m] / T for m in range(MAX_ORDER + 1)]
+            jacs = [np.concatenate([j, d[:, :, None]], axis=2) for j, d in zip(jacs, dT)]
         if not dynamics:
             return Samples(s, t, T, *values, None, *jacs, None)
         tau, a_q, a_v, mass = inverse_dynamics_derivatives(robot, self.data, *values[:3])
-        dtau = a_q @ jacs[0] + a_v @ jacs[1] + mass @ jacs[2]
+        # dtau/dx of joint l's variable k is column l of each partial times D[k]: outer
+        # products, not the (n x n) @ (n x n nz) products of the block-sparse Jacobians.
+        blocks = a_q[..., None] * D[0][:, None, None, :]
+        blocks += a_v[..., None] * D[1][:, None, None, :]
+        blocks += mass[..., None] * D[2][:, None, None, :]
+        dtau = blocks.reshape(N, n, n * self.nz)
+        if self.free_time:
+            last = a_q @ dT[0][:, :, None] + a_v @ dT[1][:, :, None] + mass @ dT[2][:, :, None]
+            dtau = np.concatenate([dtau, last], axis=2)
         return Samples(s, t, T, *values, tau, *jacs, dtau)
+
+    def _free_maps(self, grid: str, bases: list[np.ndarray], T: float) -> list[np.ndarray]:
+        """bases[m] @ E / T^m per order: E maps one joint's free variables z_i to its column y_i.
+
+        Constant at a fixed final time, so kept per grid then.
+        """
+        key = ("maps", grid)
+        if not self.free_time and key in self._constant:
+            return self._constant[key]
+        E = np.zeros((6 + 2 * self.fourier_terms, self.nz))
+        E[self._z_rows, np.arange(self.nz)] = 1.0
+        E[self._accel_rows, np.arange(len(self._accel_rows))] = T**2
+        out = [bases[m] @ E / T**m for m in range(MAX_ORDER + 1)]
+        if not self.free_time:
+            self._constant[key] = out
+        return out
+
+    def _kinematic_jacobians(self, grid: str, D: list[np.ndarray], N: int, n: int, T: float):
+        """d(q, qd, qdd, qddd)/dz per order, (N, n, n nz), block-diagonal over the joints.
+
+        At a fixed final time they do not depend on x: built once per grid and read-only
+        (every evaluation's Samples share them).
+        """
+        key = ("jacobians", grid)
+        if not self.free_time and key in self._constant:
+            return self._constant[key]
+        eye = np.eye(n)
+        out = [np.einsum("jk,il->jilk", d, eye).reshape(N, n, n * self.nz) for d in D]
+        if not self.free_time:
+            for j in out:
+                j.setflags(write=False)
+            self._constant[key] = out
+        return out
 
     def evaluate_at(
         self, x: np.ndarray, s: np.ndarray, dynamics: bool = True, orders: int = MAX_ORDER + 1

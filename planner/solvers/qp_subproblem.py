@@ -19,8 +19,9 @@ variables, one thread): daqp (dual active set) 0.36 ms a QP, piqp (dense interio
 point) 2.0 ms, proxsuite (dense proximal ALM) 6.4 ms warm-started (its box mode
 stalls when warm-started: v's bounds are a row). On the full 3,588-row QP at the
 cubic guess: proxsuite 1.2 s cold, piqp 72-95 ms, clarabel 343 ms, osqp 23 s; the
-working set cuts that to 2-5 ms. daqp can cycle on the degenerate rows of
-neighbouring samples (a few subproblems per solve): piqp then solves that QP.
+working set cuts that to 2-5 ms. daqp runs with proximal regularisation
+(DAQP_PROX): without it, it cycles on the degenerate rows of neighbouring samples;
+if it still fails, piqp solves that QP.
 """
 
 from __future__ import annotations
@@ -34,6 +35,11 @@ QP_TOL = 1e-10  # primal tolerance of the subproblems, scaled units
 MAX_GENERATION = 60  # working-set rounds per subproblem
 BIG = 1e20  # "no bound" for the QP solvers
 QP_BACKENDS = ("daqp", "piqp", "proxsuite")
+# daqp's proximal-point outer iterations (weight relative to the whitened, identity Hessian):
+# the same QP solution, but no cycling on the degenerate rows of neighbouring samples,
+# which without it sent 26 of the README ur5 problem's 91 QPs to piqp (0 with it).
+DAQP_PROX = 1e-6
+DAQP_PROX_TOL = 1e-10  # its outer iterations stop there (default 1e-6: KKT residuals of 1e-6)
 
 
 @dataclass
@@ -108,7 +114,10 @@ class Subproblem:
         if m:  # the rows active last time plus the most violated ones now
             violated = np.flatnonzero(p.g < 0)
             violated = violated[np.argsort(p.g[violated], kind="stable")][: max(2 * n, 20)]
-            rows = np.union1d(self.working[self.working < m], violated)
+            member = np.zeros(m, dtype=bool)  # rows in the working set (masks, not set operations)
+            member[self.working[self.working < m]] = True
+            member[violated] = True
+            rows = np.flatnonzero(member)
         for _ in range(MAX_GENERATION):
             if rows.size == 0 and ne == 0 and bounded.size == 0:
                 u, v, z, ok = -gw, 0.0, np.empty(0), True
@@ -121,12 +130,12 @@ class Subproblem:
             if not m:
                 break
             lin_all = p.g + p.J @ d + v
-            bad = np.flatnonzero(lin_all < -10 * QP_TOL * (1.0 + np.abs(p.g)))
-            bad = np.setdiff1d(bad, rows)
+            bad = np.flatnonzero((lin_all < -10 * QP_TOL * (1.0 + np.abs(p.g))) & ~member)
             if bad.size == 0:
                 break
             bad = bad[np.argsort(lin_all[bad], kind="stable")][: max(n, 20)]
-            rows = np.union1d(rows, bad)
+            member[bad] = True
+            rows = np.flatnonzero(member)
         else:
             return failed
         lam = z[: rows.size]
@@ -169,7 +178,7 @@ class Subproblem:
 
         if self.backend == "daqp":
             y, z, ok = self._daqp(H, q, C, lower, upper, xlo, xhi)
-            if not (ok and feasible(y)):  # cycling on degenerate rows (neighbouring samples)
+            if not (ok and feasible(y)):  # rarely, with DAQP_PROX: piqp solves that QP
                 self.fallbacks += 1
                 y, z, ok = self._piqp(H, q, C, lower, upper, xlo, xhi)
         elif self.backend == "piqp":
@@ -212,7 +221,16 @@ class Subproblem:
         bl = np.concatenate([np.maximum(xlo, -1e30), np.maximum(lower, -1e30)])
         sense = np.zeros(bu.size, dtype=c_int)
         x, _, flag, info = daqp.solve(
-            H, q, np.ascontiguousarray(C), bu, bl, sense, primal_tol=QP_TOL, iter_limit=10000
+            H,
+            q,
+            np.ascontiguousarray(C),
+            bu,
+            bl,
+            sense,
+            primal_tol=QP_TOL,
+            iter_limit=10000,
+            eps_prox=DAQP_PROX,
+            eta_prox=DAQP_PROX_TOL,
         )
         ok = flag in (1, 2) and np.all(np.isfinite(x))
         lam = -np.asarray(info["lam"])[H.shape[0] :]  # daqp: negative on active lower bounds

@@ -14,6 +14,13 @@ the initial guess. It keeps the Gauss-Newton matrix positive definite on joints 
 almost no inertia (wrists), whose motion effort alone leaves undetermined, so no
 ``accel_weight`` is needed; it changes a plan's cost by about that share, and is
 never part of the reported cost.
+
+Matching curvatures is no bound on the regulariser's share at the optimum: a long
+chain's least-effort motion accelerates its light distal joints hard (8 unit links:
+3.7 % of the cost at the first weight). So a round whose end point gives it more than
+SHARE_MAX of the cost re-solves from there, warm, with the weight cut to REGULARISER
+of that cost (:func:`lighter`); the cost returned is then within about SHARE_MAX of
+the unregularised optimum of that basin (E(x_w) - E(x*) <= w R(x*)).
 """
 
 from __future__ import annotations
@@ -28,6 +35,8 @@ from planner.solvers.outcome import Options, Outcome, Round
 from planner.solvers.sqp_core import SQPOptions, SQPProblem, minimize_sqp
 
 REGULARISER = 1e-6  # share of the scaled cost (1 at the initial guess)
+SHARE_MAX = 1e-4  # largest share of the cost the regulariser may take at a round's end point
+REWEIGHTS = 4  # re-solves with a lighter regulariser, at most, per round
 STATUS = {
     "success": Status.SUCCESS,
     "max_iterations": Status.MAX_ITERATIONS,
@@ -58,6 +67,11 @@ def regulariser(nlp: NLP, smp: Samples, costs: list) -> Acceleration:
     return Acceleration(weight, name="regulariser")
 
 
+def lighter(reg: Acceleration, share: float) -> Acceleration:
+    """``reg`` re-weighted to REGULARISER of the cost, from its ``share`` of it at a point."""
+    return Acceleration(reg.weight * REGULARISER / share, name=reg.name)
+
+
 def _scaled_rows(rnd: Round):
     """g(x) >= 0 of every row of every constraint, each divided by its column's size, and J."""
     nlp, constraints = rnd.nlp, rnd.constraints
@@ -66,6 +80,17 @@ def _scaled_rows(rnd: Round):
     dynamics = needs_dynamics(constraints)
     scales = [c.column_scale() for c in constraints]
     nx = nlp.nx
+    # A kinematic bound's rows are affine in x at a fixed final time: its Jacobian is built once.
+    constant = [c.kinematic_order is not None and not nlp.free_time for c in constraints]
+    kept: dict[int, np.ndarray] = {}
+
+    def scaled_jacobian(k: int, c, s: np.ndarray, smp) -> np.ndarray:
+        if k in kept:
+            return kept[k]
+        J = (c.jacobian(smp).reshape(-1, c.columns, nx) / s[None, :, None]).reshape(-1, nx)
+        if constant[k]:
+            kept[k] = J
+        return J
 
     def rows(x: np.ndarray, jac: bool):
         smp = nlp.evaluate(x, derivatives=jac, grid="constraints", dynamics=dynamics)
@@ -74,10 +99,7 @@ def _scaled_rows(rnd: Round):
         )
         if not jac:
             return g, None
-        J = [
-            (c.jacobian(smp).reshape(-1, c.columns, nx) / s[None, :, None]).reshape(-1, nx)
-            for c, s in zip(constraints, scales)
-        ]
+        J = [scaled_jacobian(k, c, s, smp) for k, (c, s) in enumerate(zip(constraints, scales))]
         return g, np.vstack(J)
 
     return rows
@@ -93,8 +115,10 @@ def _feasibility_tolerance(rnd: Round) -> float:
 def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
     """One round from x: every row, the regulariser, the solve's deadline and callback."""
     nlp, objective, ctx = rnd.nlp, rnd.objective, rnd.context
-    extra = [ctx.regulariser] if ctx is not None and ctx.regulariser is not None else []
-    costs = [*objective.costs, *extra]
+    costs = list(objective.costs)
+    regularised = ctx is not None and ctx.regulariser is not None
+    if regularised:
+        costs.append(ctx.regulariser)
     scale = objective.scale
 
     # One evaluation on the "constraints" grid (the samples and the points added) serves
@@ -136,6 +160,19 @@ def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
         state=None if ctx is None else ctx.warm,
     )  # fmt: skip
     out = minimize_sqp(problem, x, settings)
+    nit, nfev = out.nit, out.nfev
+    for _ in range(REWEIGHTS if regularised else 0):
+        if out.status != "success":
+            break
+        smp = nlp.evaluate(out.x, derivatives=False)
+        effort = sum(c.value(nlp, smp) for c in objective.costs)
+        share = ctx.regulariser.value(nlp, smp) / effort if effort > 0 else 0.0
+        if share <= SHARE_MAX:
+            break
+        ctx.regulariser = costs[-1] = lighter(ctx.regulariser, share)
+        settings.state = out.state
+        out = minimize_sqp(problem, out.x, settings)
+        nit, nfev = nit + out.nit, nfev + out.nfev
     if ctx is not None:  # the next round (more points) starts with this one's model and penalty
         ctx.warm = out.state
-    return Outcome(np.asarray(out.x, dtype=float), status_of(out.status), out.message, out.nit, out.nfev)
+    return Outcome(np.asarray(out.x, dtype=float), status_of(out.status), out.message, nit, nfev)
