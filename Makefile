@@ -64,6 +64,7 @@ bench: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/python benchmarks/bench_example1.py
 	$(BIN)/python -m benchmarks.bench_constraints
 	$(BIN)/python benchmarks/bench_mismatch.py
+	$(BIN)/python -m benchmarks.bench_solver
 	$(BIN)/python -m benchmarks.bench_peers
 	$(BIN)/python benchmarks/bench_min_time.py
 

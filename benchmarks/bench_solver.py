@@ -1,11 +1,15 @@
-"""The default solver ("sqp") against slsqp (and Nelder-Mead) on the targets of issue 10.
+"""The default solver ("sqp") against slsqp, Nelder-Mead and CasADi+IPOPT on the targets of issue 10.
 
-Run: OPENBLAS_NUM_THREADS=1 python benchmarks/bench_solver.py [--repeats 3] [--quick]
+Run: OPENBLAS_NUM_THREADS=1 python -m benchmarks.bench_solver [--repeats 3] [--quick]
 Prints one table (case, method, cost, status, iterations, time, speed-up over the
 reference method, cost ratio) and writes benchmarks/results/solver.json with the
 machine. Every case is solved by every method in the same process, one after the
 other, so the ratios hold on a noisy machine; sqp times are the median of
-``--repeats`` runs, slsqp and Nelder-Mead run once (seconds to minutes each).
+``--repeats`` runs, slsqp and Nelder-Mead run once (seconds to minutes each). On
+Example 1 the CasADi + IPOPT Hermite-Simpson collocation (benchmarks/peers, 100
+intervals, from the cubic) is timed too: the median of ``--repeats`` solver calls
+(its build, a few hundred ms, not counted), its own objective printed as the cost.
+The chains' times give the fitted exponent p of time ~ n^p (least squares on logs).
 
 Cases: the paper's Example 1 (unconstrained, K = 2); the README ur5 problem (URDF
 limits on); a panda problem with the default limits; planar chains of 8, 16 and 32
@@ -34,7 +38,6 @@ from planner.model.paper import example1
 
 UR5_MOTION = ([0.0, -1.2, 1.0, -1.4, -1.5, 0.0], [0.6, -1.0, 0.8, -1.2, -1.3, 0.3])
 PANDA_MOTION = ([0.0, -0.5, 0.0, -2.0, 0.0, 1.6, 0.8], [0.6, -0.2, 0.3, -1.6, 0.2, 1.9, 0.4])
-CASADI_IPOPT_MS = 54.0  # issue 10: CasADi + IPOPT collocation on Example 1, solver call
 CHAIN_FINAL_RAD = 0.4
 
 
@@ -75,6 +78,24 @@ def measure(problem: Problem, method: str, repeats: int) -> dict:
             "evaluations": res.nfev, "time_s": statistics.median(times), "runs": repeats}  # fmt: skip
 
 
+def casadi_ipopt(problem: Problem, repeats: int) -> dict:
+    """CasADi + IPOPT Hermite-Simpson collocation from the cubic: median solver call (build excluded)."""
+    from benchmarks.common.evaluate import Case
+    from benchmarks.peers.casadi_collocation import Collocation
+    from planner.model.basis import Trajectory
+
+    case = Case.from_problem("example1", problem)
+    col = Collocation(case)
+    x0 = col.guess(Trajectory.cubic(case.t0, case.tf, case.q0, case.qf, case.qd0, case.qdf, 0))
+    col.solve(x0)  # warm-up (first call allocates)
+    results = [col.solve(x0) for _ in range(repeats)]
+    res = results[-1]
+    return {"method": "casadi-ipopt", "cost": res.objective, "status": res.status,
+            "iterations": res.iterations, "evaluations": None,
+            "time_s": statistics.median(r.solve_time_s for r in results), "runs": repeats,
+            "build_s": col.build_time_s}  # fmt: skip
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=3, help="sqp runs per case (median)")
@@ -94,8 +115,22 @@ def main() -> None:
             print_row(row, reference)
         if name.startswith("example1"):
             sqp = rows[-1]
-            print(f"{'':<26} sqp vs CasADi+IPOPT ({CASADI_IPOPT_MS:.0f} ms): "
-                  f"{CASADI_IPOPT_MS / 1e3 / sqp['time_s']:.1f}x faster")  # fmt: skip
+            peer = {"case": name, **casadi_ipopt(problem, args.repeats)}
+            peer["speedup_vs_" + reference["method"]] = reference["time_s"] / peer["time_s"]
+            peer["cost_ratio"] = peer["cost"] / reference["cost"]
+            rows.append(peer)
+            print_row(peer, reference)
+            print(f"{'':<26} sqp vs CasADi+IPOPT solver call: {peer['time_s'] / sqp['time_s']:.2f}x faster; "
+                  f"vs nelder-mead: {reference['time_s'] / sqp['time_s']:.0f}x")  # fmt: skip
+    exponents = {}
+    for method in ("slsqp", "sqp"):
+        pts = [(int(r["case"].split()[1]), r["time_s"]) for r in rows
+               if r["case"].startswith("chain") and r["method"] == method]  # fmt: skip
+        if len(pts) >= 2:
+            n, t = np.log([p[0] for p in pts]), np.log([p[1] for p in pts])
+            exponents[method] = float(np.polyfit(n, t, 1)[0])
+    print("fitted time exponent over the chains (time ~ n^p): "
+          + ", ".join(f"{m} p = {e:.2f}" for m, e in exponents.items()))  # fmt: skip
     pairs = {}
     for robot in ("ur5", "panda"):
         problems = random_pairs(robot, 5 if args.quick else 20, seed=10)
@@ -111,9 +146,11 @@ def main() -> None:
     machine = {
         "platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count(),
         "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS"),
-        "versions": {p: version(p) for p in ("numpy", "scipy", "pin", "daqp", "piqp")},
+        "versions": {p: version(p) for p in ("numpy", "scipy", "pin", "daqp", "piqp", "casadi")},
     }  # fmt: skip
-    write_json_atomic({"machine": machine, "rows": rows, "random_pairs": pairs}, args.out)
+    write_json_atomic(
+        {"machine": machine, "rows": rows, "chain_time_exponent": exponents, "random_pairs": pairs}, args.out
+    )
     print(f"\nwrote {args.out}")
 
 

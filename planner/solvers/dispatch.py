@@ -77,7 +77,7 @@ def solve(
     Args:
         problem: what to plan.
         method: one of ``METHODS``.
-        maxiter: iteration limit per round (default: sqp 200, slsqp 500, Nelder-Mead 20000).
+        maxiter: iteration limit per round (default: sqp and slsqp 500, Nelder-Mead 20000).
         tol: convergence tolerance on the scaled cost (default: sqp 1e-10 on the model
             decrease, slsqp 1e-12, Nelder-Mead 1e-10).
         x0: initial decision vector, or a previous Result for the same robot, joints and

@@ -18,7 +18,7 @@ never part of the reported cost.
 Matching curvatures is no bound on the regulariser's share at the optimum: a long
 chain's least-effort motion accelerates its light distal joints hard (8 unit links:
 3.7 % of the cost at the first weight). So a round whose end point gives it more than
-SHARE_MAX of the cost re-solves from there, warm, with the weight cut to REGULARISER
+SHARE_MAX of the cost re-solves from there, warm, with the weight cut to SHARE_TARGET
 of that cost (:func:`lighter`); the cost returned is then within about SHARE_MAX of
 the unregularised optimum of that basin (E(x_w) - E(x*) <= w R(x*)).
 """
@@ -36,6 +36,7 @@ from planner.solvers.sqp_core import SQPOptions, SQPProblem, minimize_sqp
 
 REGULARISER = 1e-6  # share of the scaled cost (1 at the initial guess)
 SHARE_MAX = 1e-4  # largest share of the cost the regulariser may take at a round's end point
+SHARE_TARGET = 1e-5  # its share of the cost after re-weighting (well below SHARE_MAX)
 REWEIGHTS = 4  # re-solves with a lighter regulariser, at most, per round
 STATUS = {
     "success": Status.SUCCESS,
@@ -68,8 +69,8 @@ def regulariser(nlp: NLP, smp: Samples, costs: list) -> Acceleration:
 
 
 def lighter(reg: Acceleration, share: float) -> Acceleration:
-    """``reg`` re-weighted to REGULARISER of the cost, from its ``share`` of it at a point."""
-    return Acceleration(reg.weight * REGULARISER / share, name=reg.name)
+    """``reg`` re-weighted to SHARE_TARGET of the cost, from its ``share`` of it at a point."""
+    return Acceleration(reg.weight * SHARE_TARGET / share, name=reg.name)
 
 
 def _scaled_rows(rnd: Round):
@@ -155,7 +156,7 @@ def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
         np.array([np.inf if b[1] is None else b[1] for b in bounds]),
     )  # fmt: skip
     settings = SQPOptions(
-        maxiter=options.maxiter or 200, tol=options.tol or 1e-10, feas_tol=_feasibility_tolerance(rnd),
+        maxiter=options.maxiter or 500, tol=options.tol or 1e-10, feas_tol=_feasibility_tolerance(rnd),
         deadline=None if ctx is None else ctx.deadline, callback=notify,
         state=None if ctx is None else ctx.warm,
     )  # fmt: skip

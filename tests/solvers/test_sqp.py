@@ -147,14 +147,16 @@ def test_planar_chains_converge_to_a_stationary_point(n):
     problem = Problem(chain, np.zeros(n), np.full(n, 0.4), tf=2.0, terms=2)
     res = solve(problem)
     assert res.success, res.message
-    # Stationary for the sqp objective (effort + its regulariser): the Newton decrement
-    # grad^T H^-1 grad (H the Gauss-Newton matrix) is a negligible share of the cost.
-    from planner.solvers.sqp import regulariser
+    # Stationary for the effort itself: the regulariser is re-weighted until it holds at most
+    # SHARE_MAX (1e-4) of the cost, so the Newton decrement of the effort alone,
+    # grad^T H^-1 grad (H its Gauss-Newton matrix plus the first regulariser's, which keeps
+    # H well conditioned), is a small share of the cost.
+    from planner.solvers.sqp import SHARE_MAX, regulariser
 
     nlp, costs = NLP(problem), problem_costs(problem)
     guess = nlp.evaluate(nlp.initial_guess())
-    costs.append(regulariser(nlp, guess, costs))
+    reg = regulariser(nlp, guess, costs)
     smp = nlp.evaluate(res.x)
     grad = sum(c.gradient(nlp, smp) for c in costs)
-    hess = sum(c.gauss_newton(nlp, smp) for c in costs)
-    assert float(grad @ np.linalg.solve(hess, grad)) <= 1e-6 * res.cost
+    hess = sum(c.gauss_newton(nlp, smp) for c in costs) + reg.gauss_newton(nlp, smp)
+    assert float(grad @ np.linalg.solve(hess, grad)) <= 2 * SHARE_MAX * res.cost
