@@ -2,16 +2,22 @@
 
 Run from the repository root (``make bench`` builds the Crocoddyl venv first):
 
-    PYTHONPATH=. OPENBLAS_NUM_THREADS=1 python benchmarks/bench_peers.py [--quick]
+    PYTHONPATH=. OPENBLAS_NUM_THREADS=1 python -m benchmarks.bench_peers [--quick]
 
-Cases: the paper's Example 1 (two-link, unconstrained, tf = 1 s), the README's ur5
-problem and a panda problem (URDF limits), planar chains of 2-32 unit links. Solvers:
-every method of ``planner.METHODS`` ("ours"; Nelder-Mead on Example 1 only, methods
-other than the default stopped after ``--time-limit`` s), CasADi + IPOPT Hermite-Simpson
-collocation from the cubic guess and warm-started from our plan, Crocoddyl FDDP /
-BoxFDDP (in benchmarks/.venv-peers, see benchmarks/peers/crocoddyl_fddp.py): its planned
+Cases (benchmarks/peers/cases.py): the paper's four Example 1 cases (two-link, tf = 1 s:
+the cubic guess itself, unconstrained, state constrained, free final time), the README's
+ur5 problem and a panda problem (URDF limits), the README's ur5 obstacle case (a sphere,
+2 cm clearance), planar chains of 2-32 unit links, and K = 1..8 on Example 1
+unconstrained (our default method vs the collocation, which has no K). Solvers: our
+default method ("ours"), our slsqp and Nelder-Mead (Example 1 only), each non-default
+method stopped after ``--time-limit`` s (Nelder-Mead 120 s) and reported as capped;
+CasADi + IPOPT Hermite-Simpson collocation from the cubic guess and warm-started from
+our plan; Crocoddyl FDDP / BoxFDDP (in benchmarks/.venv-peers, see
+benchmarks/peers/crocoddyl_fddp.py; its dynamics are checked against Pinocchio's ABA
+with gravity and RNEA before any timing, and not timed if they differ): its planned
 motion (knot states, quintic between them) is judged like the others; its torques
-replayed open loop are reported in the status column and the JSON.
+replayed open loop are reported in the status column and the JSON. Free final time and
+obstacles are beyond both peers' transcriptions here: they get a row saying so.
 
 Every trajectory is judged by ONE evaluator (benchmarks/common/evaluate.py): effort
 by RNEA on a 2001-point Simpson grid, final-state error, worst limit violation on that
@@ -40,8 +46,8 @@ import subprocess
 import sys
 import time
 import traceback
-import warnings
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -49,60 +55,20 @@ import numpy as np
 if __package__ in (None, ""):  # run as a script: make the repository root importable
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import robots
-from benchmarks.common.chain import chain_path
 from benchmarks.common.evaluate import DEFAULT_POINTS, Case, evaluate
+from benchmarks.peers.cases import CHAIN_ACCEL, TERMS_SWEEP, cases, clearance, fixed_time, peer_limitation
 from planner import METHODS, Problem, Trajectory, solve
 
 RESULTS = Path(__file__).parent / "results"
 NELDER_MEAD_LIMIT_S = 120.0
-CHAINS = (2, 4, 8, 16, 32)
-QUICK_CHAINS = (2, 4)
-UR5_MOTION = ([0.0, -1.2, 1.0, -1.4, -1.5, 0.0], [0.6, -1.0, 0.8, -1.2, -1.3, 0.3])  # README
-PANDA_MOTION = ([0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785], [0.5, -0.3, -0.3, -1.8, 0.3, 1.9, 0.3])
-CHAIN_BEND_RAD = 2.0  # a chain of n joints: each from 0 to 2/n rad in 2 s
-CHAIN_ACCEL = 0.01  # chains' acceleration weight: 0.01 trace(M(q0)^2) / n, see chain_problem
+COMPARED = ("slsqp", "nelder-mead")  # our other methods in the table (trust-constr: bench_example1)
+CUBIC = "cubic (no solve)"
+CLEARANCE_POINTS = 501  # instants of the obstacle-clearance check (hpp-fcl distances)
 
 
 def default_method() -> str:
     """``solve``'s default method: what a user gets without choosing."""
     return inspect.signature(solve).parameters["method"].default
-
-
-def cases(quick: bool) -> list[tuple[str, Problem]]:
-    """(name, Problem) of every case, fixed final time and joint-space goals."""
-    two_link = robots.load("two-link")
-    # The paper's Example 1, unconstrained case (planner/paper.py): (0, 30) -> (120, 60) deg, tf 1 s, K 2.
-    out = [
-        ("example1", Problem(two_link, np.deg2rad([0.0, 30.0]), np.deg2rad([120.0, 60.0]), tf=1.0, terms=2))
-    ]
-    if not quick:
-        out.append(("ur5", Problem(robots.load("ur5"), *UR5_MOTION, tf=2.0, terms=2)))
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            panda = robots.load("panda")
-        out.append(("panda", Problem(panda, *PANDA_MOTION, tf=2.0, terms=2)))
-    out += [(f"chain{n}", chain_problem(n)) for n in (QUICK_CHAINS if quick else CHAINS)]
-    return out
-
-
-def chain_problem(n: int) -> Problem:
-    """Planar chain of n unit links bending by 2/n rad per joint in 2 s, effort + a small regulariser.
-
-    Effort alone is ill-posed on a long chain without gravity: its light outer links
-    can turn the heavy inner ones at almost no torque by cyclic shape changes (the
-    falling cat), so every solver lands in another of many far-apart local minima
-    (on 8 links: cubic 7.6e4, ours 3.2e3, IPOPT 2.6e4 or 1.0e4, Crocoddyl 1.1e3 with
-    29 rad/s left at tf). An acceleration weight a = 0.01 trace(M(q0)^2) / n, the
-    same for every solver, makes it well posed (same minimum, 0.1 % apart) while the
-    effort still halves from the cubic's.
-    """
-    import pinocchio as pin
-
-    robot = robots.load(str(chain_path(n)))
-    M = pin.crba(robot.model, robot.model.createData(), np.zeros(n))
-    weight = CHAIN_ACCEL * float(np.trace(M @ M)) / n
-    return Problem(robot, np.zeros(n), np.full(n, CHAIN_BEND_RAD / n), tf=2.0, terms=2, accel_weight=weight)
 
 
 class TimeLimitError(Exception):
@@ -164,11 +130,26 @@ def row(case: str, solver: str, ev=None, **kw) -> dict:
     return out
 
 
-def run_ours(name: str, problem: Problem, case: Case, args) -> tuple[list[dict], object]:
+def methods_for(name: str) -> list[str]:
+    """Our methods timed on a case: the default first, slsqp, Nelder-Mead on Example 1 only."""
+    default = default_method()
+    compared = [m for m in COMPARED if m in METHODS and m != default]
+    return [default] + [m for m in compared if m != "nelder-mead" or name.startswith("ex1-")]
+
+
+def run_cubic(name: str, problem: Problem, args) -> list[dict]:
+    """Example 1's cubic case: the cubic polynomial itself (every solver's guess), nothing solved."""
+    case = Case.from_problem(name, problem)
+    cubic = Trajectory.cubic(case.t0, case.tf, case.q0, case.qf, case.qd0, case.qdf, 0)
+    r = row(name, CUBIC, evaluate(case, cubic, args.points), status="the guess, unsolved")
+    r.update(iterations=0, time_s=0.0, times_s=[], runs=0, build_s=None)
+    print_row(r)
+    return [r]
+
+
+def run_ours(name: str, problem: Problem, args) -> tuple[list[dict], object]:
     rows, default, default_result = [], default_method(), None
-    for method in (default, *[m for m in METHODS if m != default]):
-        if method == "nelder-mead" and name != "example1":
-            continue
+    for method in methods_for(name):
         limit = None if method == default else args.time_limit
         if method == "nelder-mead":
             limit = max(limit, NELDER_MEAD_LIMIT_S)  # the paper's simplex: seconds, not milliseconds
@@ -177,18 +158,25 @@ def run_ours(name: str, problem: Problem, case: Case, args) -> tuple[list[dict],
                 lambda m=method: solve(problem, method=m), args.repeats, args.budget, limit
             )
         except TimeLimitError:
-            rows.append(row(name, f"ours:{method}", status=f"timeout > {limit:g} s"))
+            rows.append(row(name, f"ours:{method}", status=f"capped: stopped after {limit:g} s"))
             print_row(rows[-1])
             continue
         if method == default:
             default_result = res
+        # A free-time plan is judged at the final time it chose.
+        judged = fixed_time(problem, res.tf) if problem.free_time else problem
+        extra = {"tf": res.tf}
+        if problem.obstacles:
+            extra["clearance_m"] = clearance(problem, res.trajectory, CLEARANCE_POINTS)
+            extra["required_clearance_m"] = problem.clearance
         rows.append(
             row(
                 name,
                 f"ours:{method}",
-                evaluate(case, res.trajectory, args.points),
+                evaluate(Case.from_problem(name, judged), res.trajectory, args.points),
                 own_cost=res.cost,
-                status=res.status,
+                status=res.status
+                + (f", clearance {extra['clearance_m'] * 1e3:.1f} mm" if problem.obstacles else ""),
                 iterations=res.nit,
                 time_s=median,
                 times_s=times,
@@ -196,10 +184,27 @@ def run_ours(name: str, problem: Problem, case: Case, args) -> tuple[list[dict],
                 runs=len(times),
                 build_s=None,
                 default=method == default,
+                **extra,
             )
         )
         print_row(rows[-1])
     return rows, default_result
+
+
+def run_terms_sweep(problem: Problem, args) -> list[dict]:
+    """Our default method on Example 1 unconstrained for K = 1..8 (the collocation has no K)."""
+    case = Case.from_problem("ex1-unconstr", problem)
+    out = []
+    for k in TERMS_SWEEP:
+        p = replace(problem, terms=k)
+        res, median, times, _ = timed(lambda p=p: solve(p), args.repeats, args.budget)
+        ev = evaluate(case, res.trajectory, args.points)
+        out.append(
+            {"terms": k, "cost": ev.cost, "final_error": ev.final_error, "status": res.status,
+             "iterations": res.nit, "time_s": median, "runs": len(times), "variables": 2 * 2 * k}
+        )  # fmt: skip
+        print(f"  K={k}: cost {ev.cost:.4f}  {res.status}  iter {res.nit}  {median * 1e3:.1f} ms")
+    return out
 
 
 def run_casadi(name: str, case: Case, ours, args) -> list[dict]:
@@ -254,6 +259,19 @@ def run_crocoddyl(name: str, case: Case, args) -> list[dict]:
         print_row(rows[0])
         return rows
     gravity = answer["gravity_check"]
+    if answer.get("invalid"):  # its dynamics disagree with Pinocchio's: not timed, not judged
+        rows = [
+            row(
+                name,
+                "crocoddyl",
+                status="INVALID: dynamics differ from Pinocchio ABA/RNEA (not timed)",
+                gravity_check=gravity,
+                model_check_max_abs_tau=answer["model_check_max_abs_tau"],
+                versions=answer["versions"],
+            )
+        ]
+        print_row(rows[0])
+        return rows
     ev, replayed, consistency = croc.evaluate_answer(case, answer, args.points)
     ok = gravity["max_abs_vs_aba_with_gravity"] < 1e-8 and answer["model_check_max_abs_tau"] < 1e-8
     own = croc.own_final_error(case, answer)
@@ -286,7 +304,7 @@ def run_crocoddyl(name: str, case: Case, args) -> list[dict]:
 
 
 COLUMNS = (
-    ("case", "<9"), ("solver", "<18"), ("effort", ">11"), ("objective", ">11"), ("final err", ">9"),
+    ("case", "<12"), ("solver", "<18"), ("effort", ">11"), ("objective", ">11"), ("final err", ">9"),
     ("worst viol", ">16"), ("iter", ">5"), ("time [ms]", ">10"), ("runs", ">4"), ("build [ms]", ">10"),
     ("ratio", ">7"),
 )  # fmt: skip
@@ -313,12 +331,34 @@ def print_row(r: dict, ratio: float | None = None) -> None:
         f"{r['final_error']:.1e}",
         viol,
         f"{r['iterations']}",
-        f"{r['time_s'] * 1e3:.1f}",
-        f"{r['runs']}" if r["runs"] else "w",  # w: the warm-up was the only (long) run
+        f"{r['time_s'] * 1e3:.1f}" if r["solver"] != CUBIC else "-",
+        f"{r['runs']}" if r["runs"] or r["solver"] == CUBIC else "w",  # w: the warm-up was the only run
         "" if r.get("build_s") is None else f"{r['build_s'] * 1e3:.0f}",
         "" if ratio is None else f"{ratio:.2f}",
     ]
     print(_line(values, r["status"]))
+
+
+def print_sweep(sweep: list[dict], rows: list[dict]) -> None:
+    """The K sub-table: our cost and time per K beside the collocation's (which has no K)."""
+    col = next((r for r in rows if r["case"] == "ex1-unconstr" and r["solver"] == "casadi-ipopt"), None)
+    if not sweep or col is None or "cost" not in col:
+        return
+    print(
+        f"\nex1-unconstr per K: ours vs casadi-ipopt (cost {col['cost']:.4f}, {col['time_s'] * 1e3:.1f} ms)"
+    )
+    print(
+        f"{'K':>2} {'vars':>4} {'effort':>10} {'vs colloc':>10} {'iter':>5} {'time [ms]':>10} "
+        f"{'ratio':>7}  status"
+    )
+    for s in sweep:
+        s["cost_vs_collocation"] = s["cost"] / col["cost"] - 1.0
+        s["collocation_time_over_ours"] = col["time_s"] / s["time_s"]
+        print(
+            f"{s['terms']:>2} {s['variables']:>4} {s['cost']:>10.4f} "
+            f"{100 * s['cost_vs_collocation']:>+9.3f}% {s['iterations']:>5} {s['time_s'] * 1e3:>10.1f} "
+            f"{s['collocation_time_over_ours']:>7.2f}  {s['status']}"
+        )
 
 
 def add_ratios(rows: list[dict]) -> None:
@@ -340,7 +380,16 @@ def machine(crocoddyl_versions: dict | None) -> dict:
             if line.startswith("model name"):
                 cpu = line.split(":", 1)[1].strip()
                 break
+
+    def git(*cmd: str) -> str:
+        try:
+            return subprocess.run(["git", *cmd], capture_output=True, text=True, check=False).stdout.strip()
+        except OSError:
+            return ""
+
     return {
+        "commit": git("rev-parse", "HEAD"),
+        "uncommitted_changes": bool(git("status", "--porcelain", "--untracked-files=no")),
         "cpu": cpu,
         "cores": os.cpu_count(),
         "platform": platform.platform(),
@@ -367,6 +416,8 @@ def settings(args) -> dict:
         "intervals": args.intervals,
         "evaluation_points": args.points,
         "chain_accel_factor": CHAIN_ACCEL,
+        "compared_methods": [m for m in COMPARED if m in METHODS],
+        "clearance_points": CLEARANCE_POINTS,
         "quick": args.quick,
     }
 
@@ -420,7 +471,7 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument(
         "--budget", type=float, default=None, help="stop timing after this many s (10; quick 3)"
     )
-    parser.add_argument("--time-limit", type=float, default=20.0, help="s allowed to a non-default method")
+    parser.add_argument("--time-limit", type=float, default=120.0, help="s allowed to a non-default method")
     parser.add_argument("--peer-time-limit", type=float, default=150.0, help="s allowed to a peer's solve")
     parser.add_argument("--intervals", type=int, default=100, help="collocation / shooting intervals")
     parser.add_argument("--points", type=int, default=DEFAULT_POINTS, help="evaluation grid (odd)")
@@ -437,10 +488,23 @@ def main(argv: list[str] | None = None) -> None:
     print_header()
     rows: list[dict] = []
     document = {"machine": machine(None), "load_average_at_start": load_start, "settings": settings(args)}
+    sweep: list[dict] = []
     for name, problem in cases(args.quick):
-        case = Case.from_problem(name, problem)
-        mine, ours = run_ours(name, problem, case, args)
+        if name == "ex1-cubic":
+            rows += run_cubic(name, problem, args)
+            continue
+        mine, ours = run_ours(name, problem, args)
         rows += mine
+        limitation = peer_limitation(name, problem)
+        if limitation is not None:
+            for solver in ("casadi-ipopt", *(() if args.no_crocoddyl else ("crocoddyl",))):
+                rows.append(row(name, solver, status=limitation))
+                print_row(rows[-1])
+            continue
+        case = Case.from_problem(name, problem)
+        if name == "ex1-unconstr":
+            print(f"K sweep on {name}, ours ({default_method()}):")
+            sweep = run_terms_sweep(problem, args)
         peers = [("casadi-ipopt", run_casadi, (name, case, ours, args))]
         if not args.no_crocoddyl:
             peers.append(("crocoddyl", run_crocoddyl, (name, case, args)))
@@ -461,8 +525,9 @@ def main(argv: list[str] | None = None) -> None:
     print_header()
     for r in rows:
         print_row(r, r.get("ratio_to_ours"))
+    print_sweep(sweep, rows)
     croc_versions = next((r["versions"] for r in rows if "versions" in r), None)
-    document = {**document, "machine": machine(croc_versions), "rows": rows}
+    document = {**document, "machine": machine(croc_versions), "rows": rows, "terms_sweep": sweep}
     if not args.quick:
         png = RESULTS / "peers_scaling.png"
         document["scaling"] = scaling_plot(rows, png)

@@ -37,6 +37,7 @@ import numpy as np
 import pinocchio as pin
 
 BIG = 1e9  # "no bound" for BoxFDDP's control box
+CHECK_TOL = 1e-8  # largest |difference| allowed in the dynamics checks (accelerations, torques)
 
 
 def load_model(spec: dict, joints: list[str], reference: list[float]) -> pin.Model:
@@ -132,6 +133,16 @@ def run(case: dict) -> dict:
         )
         for q, v, a, t in zip(check["q"], check["v"], check["a"], check["tau"], strict=True)
     )
+    # Both checks come before any timing: a model whose dynamics differ is not timed at all.
+    gravity = gravity_check(model)
+    versions = {"pinocchio": pin.__version__, "crocoddyl": crocoddyl.__version__, "numpy": np.__version__}
+    if gravity["max_abs_vs_aba_with_gravity"] > CHECK_TOL or model_error > CHECK_TOL:
+        return {
+            "versions": versions,
+            "gravity_check": gravity,
+            "model_check_max_abs_tau": model_error,
+            "invalid": True,
+        }
     start = time.perf_counter()
     solver, boxed = build(model, case)
     build_time = time.perf_counter() - start
@@ -146,12 +157,8 @@ def run(case: dict) -> dict:
         if sum(times[1:]) > budget or times[0] > budget:  # a long warm-up is the measurement
             break
     return {
-        "versions": {
-            "pinocchio": pin.__version__,
-            "crocoddyl": crocoddyl.__version__,
-            "numpy": np.__version__,
-        },
-        "gravity_check": gravity_check(model),
+        "versions": versions,
+        "gravity_check": gravity,
         "model_check_max_abs_tau": model_error,
         "solver": "BoxFDDP" if boxed else "FDDP",
         "integrator": case.get("integrator", "rk4"),
