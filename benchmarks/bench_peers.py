@@ -422,39 +422,72 @@ def settings(args) -> dict:
     }
 
 
-def scaling_plot(rows: list[dict], path: Path) -> dict:
-    """Time vs joint count of the chains per solver, log-log, with fitted exponents; the fits."""
+def scaling_plot(rows: list[dict], path: Path, title: str = "") -> dict:
+    """Time vs joint count of the chains per solver, log-log, with fitted exponents; the fits.
+
+    A solver's exponent is the least-squares slope of log(time) on log(n) over the chains
+    it finished (capped or failed chains are left out and listed in the fit).
+    """
     import matplotlib
+    import matplotlib.ticker
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fits = {}
-    fig, ax = plt.subplots(figsize=(6.4, 4.4))
-    solvers = dict.fromkeys(r["solver"] for r in rows if r["case"].startswith("chain") and "time_s" in r)
+    fig, ax = plt.subplots(figsize=(7.5, 5.0))
+    chains = [r for r in rows if r["case"].startswith("chain")]
+    solvers = dict.fromkeys(r["solver"] for r in chains)
+    markers = iter("osD^v<>p*")
     for solver in solvers:
         pts = sorted(
-            (int(r["case"][5:]), r["time_s"])
-            for r in rows
-            if r["solver"] == solver and r["case"].startswith("chain") and "time_s" in r
+            (int(r["case"][5:]), r["time_s"]) for r in chains if r["solver"] == solver and "time_s" in r
         )
+        missing = sorted(int(r["case"][5:]) for r in chains if r["solver"] == solver and "time_s" not in r)
         if len(pts) < 2:
             continue
         n, t = np.array(pts, dtype=float).T
         slope, intercept = np.polyfit(np.log(n), np.log(t), 1)
-        fits[solver] = {"exponent": float(slope), "joints": n.tolist(), "time_s": t.tolist()}
-        (line,) = ax.loglog(n, t, "o-", label=f"{solver}: t ~ n^{slope:.2f}")
+        big = n >= 8  # the large-n growth alone: small chains are dominated by fixed costs
+        slope_big = float(np.polyfit(np.log(n[big]), np.log(t[big]), 1)[0]) if big.sum() >= 2 else None
+        fits[solver] = {
+            "exponent": float(slope),
+            "exponent_n_ge_8": slope_big,
+            "joints": n.tolist(),
+            "time_s": t.tolist(),
+            "left_out": missing,
+        }
+        note = f"; n={'/'.join(map(str, missing))} not finished" if missing else ""
+        big_note = "" if slope_big is None else f" (n>=8: n^{slope_big:.2f})"
+        label = f"{solver}: t ~ n^{slope:.2f}{big_note}{note}"
+        (line,) = ax.loglog(n, t, marker=next(markers), label=label)
         ax.loglog(n, np.exp(intercept) * n**slope, ":", color=line.get_color(), linewidth=0.8)
-    ax.set_xlabel("joints n (planar chain)")
-    ax.set_ylabel("solve time [s] (median)")
-    ax.set_title("Solve time vs joint count, one run, 2-core machine")
+    if fits:  # a slope-2 guide through the default method's first point
+        ref = fits.get(f"ours:{default_method()}") or next(iter(fits.values()))
+        n0, t0 = ref["joints"][0], ref["time_s"][0]
+        guide = np.array([2.0, 32.0])
+        ax.loglog(
+            guide, t0 * (guide / n0) ** 2, "--", color="0.6", linewidth=1.0, label="slope 2 (t ~ n^2) guide"
+        )
+    ax.set_xlabel("joints n of the planar chain (K = 2, 101 samples / 100 intervals)")
+    ax.set_ylabel("solve time [s], median of the runs")
+    ax.set_xticks([2, 4, 8, 16, 32], labels=["2", "4", "8", "16", "32"])
+    ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    ax.set_title(title or "Chains: solve time vs joint count (one run, log-log, dotted = fit)", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return fits
+
+
+def plot_title(document: dict) -> str:
+    m = document["machine"]
+    load = document.get("load_average_at_start", m["load_average"])[0]
+    commit = (m.get("commit") or "?")[:7]
+    return f"Chains: solve time vs joints, one run at {commit}, {m['cores']} cores, load ~{load:.1f}"
 
 
 def write_json(document: dict, path: Path) -> None:
@@ -477,7 +510,17 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--points", type=int, default=DEFAULT_POINTS, help="evaluation grid (odd)")
     parser.add_argument("--no-crocoddyl", action="store_true")
     parser.add_argument("--out", default=None)
+    parser.add_argument("--replot", action="store_true", help="redraw the plot from the JSON, no solving")
     args = parser.parse_args(argv)
+    if args.replot:  # the figure of an earlier run, from its own numbers
+        path = Path(args.out) if args.out else RESULTS / "peers.json"
+        document = json.loads(path.read_text())
+        document["scaling"] = scaling_plot(
+            document["rows"], RESULTS / "peers_scaling.png", plot_title(document)
+        )
+        write_json(document, path)
+        print(f"redrew {RESULTS / 'peers_scaling.png'} from {path}")
+        return
     args.repeats = args.repeats if args.repeats is not None else (3 if args.quick else 5)
     args.budget = args.budget if args.budget is not None else (3.0 if args.quick else 10.0)
     suffix = "_quick" if args.quick else ""
@@ -530,9 +573,9 @@ def main(argv: list[str] | None = None) -> None:
     document = {**document, "machine": machine(croc_versions), "rows": rows, "terms_sweep": sweep}
     if not args.quick:
         png = RESULTS / "peers_scaling.png"
-        document["scaling"] = scaling_plot(rows, png)
+        document["scaling"] = scaling_plot(rows, png, plot_title(document))
         for solver, fit in document["scaling"].items():
-            print(f"chains: {solver:<22} time ~ n^{fit['exponent']:.2f}")
+            print(f"chains: {solver:<22} time ~ n^{fit['exponent']:.2f}, n >= 8: {fit['exponent_n_ge_8']}")
         print(f"wrote {png}")
     document["wall_time_s"] = time.perf_counter() - started
     write_json(document, out)

@@ -154,3 +154,44 @@ def test_crocoddyl_venv_keeps_gravity_and_solves_example1(example1):
     assert np.abs(path(knots, 0) - q).max() < 1e-12 and np.abs(path(knots, 1) - qd).max() < 1e-9
     assert np.abs(path(knots[:-1], 2) - a_start).max() < 1e-6  # right limits at the knots
     assert np.abs(path(inner, 2) - a_end).max() < 1e-3
+
+
+def test_crocoddyl_refuses_to_time_a_model_whose_dynamics_differ(example1):
+    """The dynamics checks run before any timing: a model off by 1 N m is not solved at all."""
+    from benchmarks.peers import crocoddyl_client as croc
+
+    if croc.peers_python() is None:
+        pytest.skip("no benchmarks/.venv-peers (make bench builds it)")
+    _, case = example1
+    payload = croc.make_input(case, cubic(case), intervals=20, repeats=0)
+    payload["check"]["tau"] = (np.asarray(payload["check"]["tau"]) + 1.0).tolist()
+    answer = croc.run(payload)
+    assert answer["invalid"] and answer["model_check_max_abs_tau"] == pytest.approx(1.0)
+    assert "solve_time_s" not in answer and "xs" not in answer
+
+
+def test_peer_cases_say_what_the_peers_cannot_express():
+    from benchmarks.peers.cases import NO_OBSTACLES, NOT_FIXED_TF, cases, fixed_time, peer_limitation
+
+    named = dict(cases(quick=False))
+    assert {"ex1-cubic", "ex1-unconstr", "ex1-state", "ex1-free-tf", "ur5", "panda", "ur5-sphere"} <= set(
+        named
+    )
+    assert [n for n in named if n.startswith("chain")] == ["chain2", "chain4", "chain8", "chain16", "chain32"]
+    assert peer_limitation("ex1-free-tf", named["ex1-free-tf"]) == NOT_FIXED_TF
+    assert peer_limitation("ur5-sphere", named["ur5-sphere"]) == NO_OBSTACLES
+    assert peer_limitation("ur5", named["ur5"]) is None
+    fixed = fixed_time(named["ex1-free-tf"], 1.7)
+    assert not fixed.free_time and fixed.tf == 1.7
+    assert Case.from_problem("x", fixed).tf == 1.7
+
+
+def test_clearance_of_the_sphere_case_is_what_the_planner_kept():
+    from benchmarks.peers.cases import cases, clearance
+
+    problem = dict(cases(quick=False))["ur5-sphere"]
+    res = solve(problem)
+    assert res.status == "success"
+    # The plan keeps 2 cm at its check points; between them on a 201-point grid a
+    # mesh can come at most a fraction of a millimetre closer.
+    assert clearance(problem, res.trajectory, 201) == pytest.approx(problem.clearance, abs=5e-4)
