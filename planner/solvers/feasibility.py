@@ -1,22 +1,24 @@
 """Phase 1: is there a feasible trajectory at all, and if not, which constraint is to blame?
 
 When the solver stops at a point that violates a constraint, a least-violation search
-(minimise the worst scaled violation) decides between "infeasible" (the diagnosis names
-the constraint that cannot be met, found by trying each on its own, and by how much)
-and a feasible start for a second solve. An unreachable goal is recognised by a
-least-squares fit of the equalities alone.
+(minimise the worst scaled violation, by the sqp core whatever the method) decides
+between "infeasible" (the diagnosis names the constraint that cannot be met, found by
+trying each on its own, and by how much) and a feasible start for a second solve. An
+unreachable goal is recognised by a least-squares fit of the equalities alone.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import least_squares, minimize
+from scipy.optimize import least_squares
 
 from planner.model.result import Status
 from planner.nlp.program import NLP
 from planner.solvers.certify import check_samples, ranked, violations
-from planner.solvers.common import needs_dynamics, preconditioner, shifted_bounds, stacked_equalities
+from planner.solvers.common import preconditioner, stacked_equalities
 from planner.solvers.outcome import Outcome, SolveContext
+from planner.solvers.sqp import feasibility_tolerance, scaled_rows
+from planner.solvers.sqp_core import SQPOptions, SQPProblem, minimize_sqp
 
 PROXIMAL_WEIGHT = 1e-4  # weight of |u|^2/2, keeps the least-violation search near its start
 
@@ -45,58 +47,55 @@ def unmet_equalities(nlp: NLP, equalities: list, x0: np.ndarray) -> Outcome | No
 
 
 def least_violation(nlp: NLP, constraints: list, ctx: SolveContext) -> Outcome:
-    """The trajectory minimising the worst scaled violation v of every constraint row, by SLSQP.
+    """A trajectory meeting every row of ``constraints``, or the least violating one, by the sqp core.
 
-    Variables (x, v) from ``ctx.guess``: minimise v (plus a small proximal term on the
-    whitened step) subject to g_k(x) / scale_k + v >= 0 for every row of every column
-    (none screened out) and the equalities; a start that passes the dense check is
-    returned as is. v <= 0 at the end means a feasible point exists; otherwise the
-    violations left there are the honest measure of how far the problem is from
-    feasible. Ends "success" if it passes the dense check, else "infeasible".
+    From ``ctx.guess``: minimise the worst scaled violation of every row of every
+    column (none screened out; the core's working set screens them exactly) subject to
+    the equalities, plus a small proximal term PROXIMAL_WEIGHT |u|^2 / 2 on the
+    whitened step u (x = x0 + P u) that keeps the search near its start. The core's
+    elastic QP subproblem is exactly this problem's: at penalty rho it minimises the
+    linearised worst violation, and "infeasible" is its local minimum. It stops at the
+    first feasible iterate (any feasible point will do for phase 2). A start that
+    passes the dense check is returned as is. Ends "success" if the point passes the
+    dense check, else "infeasible": the violations left there are the honest measure of
+    how far the problem is from feasible.
     """
     x0, equalities = ctx.guess, ctx.equalities
-    scales = [c.column_scale() for c in constraints]
-    dynamics = needs_dynamics(constraints)
-    P = preconditioner(nlp, nlp.evaluate(x0), nlp.problem.weights, ctx.scale)
-    nx = nlp.nx
-
-    def rows(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        smp = nlp.evaluate(x, grid="constraints", dynamics=dynamics)
-        # margins() and jacobian() without a mask are (rows, columns) flattened row-major.
-        g = [(c.margins(smp).reshape(-1, c.columns) / s).ravel() for c, s in zip(constraints, scales)]
-        J = [
-            (c.jacobian(smp).reshape(-1, c.columns, nx) / s[None, :, None]).reshape(-1, nx)
-            for c, s in zip(constraints, scales)
-        ]
-        return np.concatenate(g), np.vstack(J)
-
     if not violations(nlp, x0, constraints, equalities):  # the start itself is feasible
         return Outcome(x=x0, status=Status.SUCCESS, message="the start is feasible")
+    P = preconditioner(nlp, nlp.evaluate(x0), nlp.problem.weights, ctx.scale)
+    Pinv = np.linalg.inv(P)
+    metric = PROXIMAL_WEIGHT * (Pinv.T @ Pinv)  # the proximal term's Hessian in x
+
+    def objective(x: np.ndarray) -> float:
+        u = Pinv @ (x - x0)
+        return 0.5 * PROXIMAL_WEIGHT * float(u @ u)
+
+    def derivatives(x: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+        return objective(x), metric @ (x - x0), metric
+
+    eq = None
     efun, ejac = stacked_equalities(equalities, nlp, x0)
-    g0, _ = rows(x0)
-    v0 = max(0.0, -float(g0.min())) if g0.size else 0.0
-    cons = [
-        {"type": "ineq", "fun": lambda w: rows(x0 + P @ w[:-1])[0] + w[-1],
-         "jac": lambda w: np.hstack([rows(x0 + P @ w[:-1])[1] @ P, np.ones((g0.size, 1))])},
-    ]  # fmt: skip
-    if efun:
-        zero = np.zeros((efun(x0).size, 1))
-        cons.append({"type": "eq", "fun": lambda w: efun(x0 + P @ w[:-1]),
-                     "jac": lambda w: np.hstack([ejac(x0 + P @ w[:-1]) @ P, zero])})  # fmt: skip
-    bounds = [*shifted_bounds(nlp, x0, P)[:nx], (0.0, None)]
+    if efun is not None:
 
-    def objective(w: np.ndarray) -> tuple[float, np.ndarray]:
-        u = w[:-1]
-        return w[-1] + 0.5 * PROXIMAL_WEIGHT * float(u @ u), np.append(PROXIMAL_WEIGHT * u, 1.0)
+        def eq(x: np.ndarray, jac: bool):
+            return efun(x), (ejac(x) if jac else None)
 
-    res = minimize(
-        objective, np.append(np.zeros(nx), v0), jac=True, method="SLSQP",
-        bounds=bounds, constraints=cons, options={"maxiter": ctx.options.maxiter or 500, "ftol": 1e-12},
+    bounds = nlp.bounds()
+    problem = SQPProblem(
+        nlp.nx, objective, derivatives, scaled_rows(nlp, constraints), eq,
+        np.array([-np.inf if b[0] is None else b[0] for b in bounds]),
+        np.array([np.inf if b[1] is None else b[1] for b in bounds]),
     )  # fmt: skip
-    x = x0 + P @ res.x[:-1]
+    settings = SQPOptions(
+        maxiter=ctx.options.maxiter or 500, tol=1e-12,
+        feas_tol=feasibility_tolerance(constraints, equalities), stop_feasible=True,
+    )  # fmt: skip
+    out = minimize_sqp(problem, x0, settings)
+    x = np.asarray(out.x, dtype=float)
     feasible = not violations(nlp, x, constraints, equalities)
     return Outcome(
-        x=x, status=Status.SUCCESS if feasible else Status.INFEASIBLE, nit=int(res.nit), nfev=int(res.nfev),
+        x=x, status=Status.SUCCESS if feasible else Status.INFEASIBLE, nit=int(out.nit), nfev=int(out.nfev),
         message="no trajectory of this form meets every constraint; this one violates them least",
     )  # fmt: skip
 

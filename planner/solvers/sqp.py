@@ -73,9 +73,8 @@ def lighter(reg: Acceleration, share: float) -> Acceleration:
     return Acceleration(reg.weight * SHARE_TARGET / share, name=reg.name)
 
 
-def _scaled_rows(rnd: Round):
+def scaled_rows(nlp: NLP, constraints: list):
     """g(x) >= 0 of every row of every constraint, each divided by its column's size, and J."""
-    nlp, constraints = rnd.nlp, rnd.constraints
     if not constraints:
         return None
     dynamics = needs_dynamics(constraints)
@@ -106,10 +105,10 @@ def _scaled_rows(rnd: Round):
     return rows
 
 
-def _feasibility_tolerance(rnd: Round) -> float:
+def feasibility_tolerance(constraints: list, equalities: list) -> float:
     """A tenth of the tightest dense-check tolerance, in the scaled rows' units (at most 1e-8)."""
-    tols = [0.1 * c.tolerance / float(np.max(c.column_scale(), initial=1.0)) for c in rnd.constraints]
-    tols += [0.1 * e.tolerance for e in rnd.equalities]
+    tols = [0.1 * c.tolerance / float(np.max(c.column_scale(), initial=1.0)) for c in constraints]
+    tols += [0.1 * e.tolerance for e in equalities]
     return min([1e-8, *tols])
 
 
@@ -151,12 +150,13 @@ def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
 
     bounds = nlp.bounds()
     problem = SQPProblem(
-        nlp.nx, value, derivatives, _scaled_rows(rnd), eq,
+        nlp.nx, value, derivatives, scaled_rows(nlp, rnd.constraints), eq,
         np.array([-np.inf if b[0] is None else b[0] for b in bounds]),
         np.array([np.inf if b[1] is None else b[1] for b in bounds]),
     )  # fmt: skip
     settings = SQPOptions(
-        maxiter=options.maxiter or 500, tol=options.tol or 1e-10, feas_tol=_feasibility_tolerance(rnd),
+        maxiter=options.maxiter or 500, tol=options.tol or 1e-10,
+        feas_tol=feasibility_tolerance(rnd.constraints, rnd.equalities),
         deadline=None if ctx is None else ctx.deadline, callback=notify,
         state=None if ctx is None else ctx.warm,
     )  # fmt: skip

@@ -79,7 +79,8 @@ class SQPOptions:
     """maxiter: QP subproblems at most; tol: stationarity (model decrease) relative to 1 + |f|;
     feas_tol: worst row violation accepted; deadline: time.perf_counter() value at which to stop;
     callback(iteration, x, f, violation, step) once per iteration; qp: one of QP_BACKENDS;
-    state: an outcome's ``state`` (secant model, penalty, damping) to start from.
+    state: an outcome's ``state`` (secant model, penalty, damping) to start from;
+    stop_feasible: end "success" at the first feasible iterate (phase 1 wants any such point).
     """
 
     maxiter: int = 200
@@ -89,6 +90,7 @@ class SQPOptions:
     callback: Callable[[int, np.ndarray, float, float, float], None] | None = None
     qp: str = "daqp"
     state: dict | None = None
+    stop_feasible: bool = False
 
 
 @dataclass
@@ -169,7 +171,9 @@ def minimize_sqp(problem: SQPProblem, x0: np.ndarray, options: SQPOptions | None
             # Steering: the least linearised violation (penalty RHO_MAX), then the smallest
             # penalty (x10 steps) whose step gets most of that reduction.
             least = sub.solve(p, Hk, RHO_MAX, lo, hi) if rho < RHO_MAX else step
-            if least.ok:
+            if not least.ok:  # degenerate at a least-violation point (worst rows tied): judge by step
+                stuck = step.v >= p.theta * (1.0 - 1e-6) - 1e-14
+            else:
                 stuck = least.v >= p.theta * (1.0 - 1e-6) - 1e-14
                 target = least.v + 0.1 * max(p.theta - least.v, 0.0)
                 while not stuck and step.v > max(target, opt.feas_tol) and rho < RHO_MAX:
@@ -260,6 +264,9 @@ def minimize_sqp(problem: SQPProblem, x0: np.ndarray, options: SQPOptions | None
         if p.theta <= opt.feas_tol and (best is None or p.f <= best.f):
             best = p
         record(float(np.max(np.abs(p.x - old.x))))
+        if opt.stop_feasible and p.theta <= opt.feas_tol:
+            status, message = "success", "a feasible point was found"
+            break
     if status != "success" and best is not None and (p.theta > opt.feas_tol or best.f < p.f):
         p = best
     state = {"S": S, "secant": secant, "rho": rho, "mu": mu}
