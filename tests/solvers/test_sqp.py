@@ -49,6 +49,18 @@ def test_example1_reaches_slsqps_kkt_point():
     np.testing.assert_allclose(mine.q, theirs.q, atol=2e-3)
 
 
+@pytest.mark.parametrize("terms", [4, 5, 8])
+def test_example1_flat_valleys_converge(terms):
+    # At these K the Gauss-Newton matrix is singular to rounding and the eigenvalue floor
+    # of the secant model made every step too short: 155 iterations at K = 4, the limit
+    # (500) at K = 5 and 8. The extrapolated step takes 15, 15 and 35 (see sqp_core).
+    problem = example1("unconstrained", terms=terms, samples=8 * (terms + 1) + 1)
+    result = solve(problem)
+    assert result.success and result.nit <= 60
+    # The dense-grid cost: below slsqp's at K = 5 (96.9278) and K = 3's (97.1619).
+    assert result.cost <= {4: 96.979, 5: 96.927, 8: 96.909}[terms]
+
+
 def test_ur5_readme_problem_matches_slsqps_cost(ur5_result):
     assert ur5_result.success, ur5_result.message
     # No worse than SLSQP's 857.64 by more than 0.1 % (issue 10), and not suspiciously lower.
