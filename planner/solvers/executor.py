@@ -8,14 +8,16 @@ worker process dies, becomes an Outcome with ``error`` set; the other tasks
 are unaffected.
 
 - :class:`InProcessExecutor`: one task after the other here (``workers=1``).
-- :class:`ProcessExecutor`: ``concurrent.futures.ProcessPoolExecutor`` with the
-  "forkserver" start method where there is one ("spawn" elsewhere): no fork of a
-  threaded parent, and the server imports planner once (``PRELOAD``), so a new
-  worker starts in a fraction of a second instead of importing Pinocchio and
-  scipy again (seconds). Like any spawning pool, a script that uses it needs the
-  ``if __name__ == "__main__":`` guard. At most ``workers`` tasks
-  are in flight, so when a worker dies the tasks that may have killed it are
-  known: each is re-run alone, and only the one that dies alone is failed.
+- :class:`ProcessExecutor`: a ``concurrent.futures.ProcessPoolExecutor`` kept for
+  every run until :meth:`Executor.close`, with the "forkserver" start method where
+  there is one ("spawn" elsewhere): no fork of a threaded parent, and the server
+  imports planner once (``PRELOAD``), so a new worker starts in a fraction of a
+  second instead of importing Pinocchio and scipy again (seconds). With
+  ``caller=True`` this process works too while the server boots. Like any spawning
+  pool, a script that uses it needs the ``if __name__ == "__main__":`` guard. One
+  task per worker is in flight, so when a worker dies the tasks that may
+  have killed it are known: each is re-run alone, and only the one that dies alone
+  is failed.
 - :class:`DaskExecutor`: a ``dask.distributed.Client`` (``pip install
   fourier-planner[dask]``); Dask re-runs a task whose worker died and gives up
   with ``KilledWorker``, which becomes the task's error.
@@ -28,7 +30,9 @@ Nothing here is imported by ``import planner``.
 from __future__ import annotations
 
 import os
+import queue
 import signal
+import threading
 from abc import ABC, abstractmethod
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
@@ -40,7 +44,6 @@ from planner.exceptions import InvalidInputError
 
 SCHEDULER_TIMEOUT_S = 5.0
 PRELOAD = ["planner.solvers.multistart", "planner.solvers.batch"]  # what the forkserver imports once
-_threads_limited = False
 
 
 @dataclass(frozen=True)
@@ -63,24 +66,11 @@ def describe(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
-def _limit_threads() -> None:
-    """One BLAS thread in this (worker) process, once."""
-    global _threads_limited
-    if not _threads_limited:
-        try:
-            from threadpoolctl import threadpool_limits
-        except ImportError:  # optional: the result is the same, only slower on many cores
-            pass
-        else:
-            threadpool_limits(1)
-        _threads_limited = True
-
-
 def call(fn: Callable[[Any], Any], payload: Any) -> tuple[Any, str | None]:
-    """Run ``fn(payload)`` in a worker: (value, None), or (None, message) if it raised."""
-    _limit_threads()
+    """``fn(payload)`` with one BLAS thread, here or in a worker: (value, None) or (None, message)."""
     try:
-        return fn(payload), None
+        with _blas_limit():
+            return fn(payload), None
     except Exception as exc:  # a task's failure is data, not a reason to stop the others
         return None, describe(exc)
 
@@ -127,30 +117,47 @@ class InProcessExecutor(Executor):
     """One task after the other in this process (one BLAS thread while they run)."""
 
     def completed(self, fn: Callable[[Any], Any], payloads: Sequence[Any]) -> Iterator[Outcome]:
-        try:
-            from threadpoolctl import threadpool_limits
-        except ImportError:
-            threadpool_limits = None
         for index, payload in enumerate(payloads):
-            if threadpool_limits is None:
-                value, error = _plain_call(fn, payload)
-            else:
-                with threadpool_limits(1):
-                    value, error = _plain_call(fn, payload)
-            yield Outcome(index, value, error)
+            yield Outcome(index, *call(fn, payload))
 
 
-def _plain_call(fn: Callable[[Any], Any], payload: Any) -> tuple[Any, str | None]:
-    try:
-        return fn(payload), None
-    except Exception as exc:
-        return None, describe(exc)
+_CONTROLLER: list = []
+
+
+def _blas_limit():
+    """A context of one BLAS thread (threadpoolctl's controller made once: inspecting costs ms)."""
+    if not _CONTROLLER:
+        try:
+            from threadpoolctl import ThreadpoolController
+        except ImportError:  # optional: the result is the same, only slower on many cores
+            _CONTROLLER.append(None)
+        else:
+            _CONTROLLER.append(ThreadpoolController())
+    if _CONTROLLER[0] is None:
+        import contextlib
+
+        return contextlib.nullcontext()
+    return _CONTROLLER[0].limit(limits=1, user_api="blas")
+
+
+def _noop() -> None:
+    """A process that does nothing: starting one waits until the forkserver has imported PRELOAD."""
 
 
 class ProcessExecutor(Executor):
-    """Local worker processes (``workers``, default: all cores), started afresh for each run."""
+    """Local worker processes (``workers``, default: all cores), kept until :meth:`close`.
 
-    def __init__(self, workers: int | None = None, start_method: str | None = None) -> None:
+    ``caller=True`` makes this process one of the ``workers`` (``workers - 1`` worker
+    processes): it runs tasks itself, from the same queue as the workers, while the
+    forkserver boots in a background thread (seconds when cold: the server imports
+    Pinocchio and scipy) and after. A task that crashes the caller ends the caller
+    (as ``workers=1`` would); use it where the tasks are trusted (the starts of one
+    checked problem), not for a batch of arbitrary files.
+    """
+
+    def __init__(
+        self, workers: int | None = None, start_method: str | None = None, caller: bool = False
+    ) -> None:
         import multiprocessing
 
         self.workers = check_workers(workers)
@@ -158,15 +165,39 @@ class ProcessExecutor(Executor):
             methods = multiprocessing.get_all_start_methods()
             start_method = "forkserver" if "forkserver" in methods else "spawn"
         self.start_method = choice(start_method, "start_method", ("forkserver", "spawn"))
+        self.caller = bool(caller) and self.workers > 1
+        self.processes = self.workers - 1 if self.caller else self.workers
+        self._live = None  # the pool, made on first use and kept for every run until close()
+        self._boot: threading.Thread | None = None
 
-    def _pool(self, workers: int):
+    def _context(self):
         import multiprocessing
-        from concurrent.futures import ProcessPoolExecutor
 
         context = multiprocessing.get_context(self.start_method)
         if self.start_method == "forkserver":
             context.set_forkserver_preload(PRELOAD)
-        return ProcessPoolExecutor(workers, mp_context=context, initializer=_worker_init)
+        return context
+
+    def _pool(self, workers: int):
+        from concurrent.futures import ProcessPoolExecutor
+
+        return ProcessPoolExecutor(workers, mp_context=self._context(), initializer=_worker_init)
+
+    def _shared_pool(self):
+        """The pool of this executor; with ``caller``, the forkserver boots in the background."""
+        if self._live is None:
+            if self.caller and self.start_method == "forkserver" and self._boot is None:
+                proc = self._context().Process(target=_noop)
+                self._boot = threading.Thread(target=lambda: (proc.start(), proc.join()), daemon=True)
+                self._boot.start()
+            self._live = self._pool(self.processes)
+        return self._live
+
+    def close(self) -> None:
+        """End the worker processes (after their tasks: none is in flight between runs)."""
+        if self._live is not None:
+            _stop(self._live, graceful=True)
+            self._live = None
 
     def completed(self, fn: Callable[[Any], Any], payloads: Sequence[Any]) -> Iterator[Outcome]:
         pending = deque(enumerate(payloads))
@@ -177,18 +208,65 @@ class ProcessExecutor(Executor):
                 yield from self._alone(fn, index, payload)
 
     def _parallel(self, fn, pending: deque, suspects: list) -> Iterator[Outcome]:
-        """Run from ``pending`` until done or a worker dies; in-flight tasks then go to ``suspects``."""
+        """Run from ``pending`` until done or a worker dies; in-flight tasks then go to ``suspects``.
+
+        A feeder thread keeps one task on every worker process (the next is sent the
+        moment one finishes, so none waits behind a slow one); this thread yields what
+        finished and, with ``caller``, runs tasks from the same queue in between.
+        """
+        pool = self._shared_pool()
+        lock, finished, stop = threading.Lock(), queue.SimpleQueue(), threading.Event()
+        feeder = threading.Thread(
+            target=self._feed, args=(fn, pool, pending, lock, finished, suspects, stop), daemon=True
+        )
+        feeder.start()
+        clean = fed = False
+        try:
+            while not fed:
+                item = None
+                if self.caller:
+                    with lock:
+                        item = pending.popleft() if pending else None
+                if item is not None:
+                    yield Outcome(item[0], *call(fn, item[1]))
+                try:  # after a local task take what finished; else wait, in slices (Ctrl-C)
+                    out = finished.get_nowait() if item is not None else finished.get(timeout=0.2)
+                except queue.Empty:
+                    continue
+                if isinstance(out, BaseException):
+                    raise out
+                if out is None:
+                    fed = True
+                else:
+                    yield out
+            clean = not suspects
+        finally:
+            stop.set()
+            feeder.join()
+            if not clean:  # a dead worker, Ctrl-C or an abandoned run: end the pool now
+                _stop(pool, graceful=False)
+                self._live = None
+
+    def _feed(self, fn, pool, pending: deque, lock, finished, suspects: list, stop) -> None:
+        """The feeder thread of :meth:`_parallel`: submit, collect, put None on ``finished`` at the end."""
         from concurrent.futures import FIRST_COMPLETED, wait
         from concurrent.futures.process import BrokenProcessPool
 
-        pool = self._pool(min(self.workers, len(pending)))
         inflight: dict = {}
         try:
-            while pending or inflight:
-                while pending and len(inflight) < self.workers:
-                    index, payload = pending.popleft()
-                    inflight[pool.submit(call, fn, payload)] = (index, payload)
-                done, _ = wait(inflight, return_when=FIRST_COMPLETED)
+            while self._boot is not None and self._boot.is_alive() and not stop.is_set():
+                self._boot.join(0.05)
+            while not stop.is_set():
+                with lock:
+                    while pending and len(inflight) < self.processes and not suspects:
+                        index, payload = pending.popleft()
+                        try:
+                            inflight[pool.submit(call, fn, payload)] = (index, payload)
+                        except BrokenProcessPool:  # a worker died since the last wait
+                            suspects.append((index, payload))
+                if not inflight and not suspects:
+                    return
+                done = wait(inflight, timeout=0.1, return_when=FIRST_COMPLETED)[0] if inflight else ()
                 for future in done:
                     index, payload = inflight.pop(future)
                     try:
@@ -198,14 +276,15 @@ class ProcessExecutor(Executor):
                         continue
                     except Exception as exc:  # e.g. the value could not be sent back
                         value, error = None, describe(exc)
-                    yield Outcome(index, value, error)
+                    finished.put(Outcome(index, value, error))
                 if suspects:
                     suspects.extend(inflight.values())
                     suspects.sort(key=lambda item: item[0])
-                    inflight.clear()
                     return
+        except BaseException as exc:  # the caller re-raises it: no task is lost silently
+            finished.put(exc)
         finally:
-            _stop(pool, graceful=not inflight)
+            finished.put(None)
 
     def _alone(self, fn, index: int, payload: Any) -> Iterator[Outcome]:
         from concurrent.futures.process import BrokenProcessPool
@@ -272,14 +351,14 @@ def check_workers(workers: object) -> int:
     return int(whole(workers, "workers", 1, detail=" >= 1 (or None: all cores)"))
 
 
-def make_executor(workers: int | None = None, client: Any = None) -> Executor:
-    """Dask if ``client`` is given, else local processes, or this process for ``workers=1``."""
+def make_executor(workers: int | None = None, client: Any = None, caller: bool = False) -> Executor:
+    """Dask if ``client`` is given, else local processes (``caller``: see ProcessExecutor) or this one."""
     if client is not None:
         if workers is not None:
             raise InvalidInputError("give workers (local processes) or client (Dask), not both")
         return DaskExecutor(client)
     n = check_workers(workers)
-    return InProcessExecutor() if n == 1 else ProcessExecutor(n)
+    return InProcessExecutor() if n == 1 else ProcessExecutor(n, caller=caller)
 
 
 SCHEMES = ("tcp://", "tls://", "inproc://", "ucx://", "ws://", "wss://")

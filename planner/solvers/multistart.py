@@ -31,7 +31,7 @@ from planner.model.result import Result
 from planner.model.search import StartOutcome
 from planner.nlp.program import NLP
 from planner.solvers.auto_terms import AutoTerms, SolveOne, solve_auto_terms
-from planner.solvers.executor import InProcessExecutor, make_executor
+from planner.solvers.executor import make_executor
 
 SPREAD = 0.5  # amplitude of the first term, as a fraction of the joint's motion
 MIN_SPAN_RAD = 0.5  # a joint that barely moves is still perturbed by this much motion [rad]
@@ -99,13 +99,27 @@ def start_vectors(problem: Problem, starts: int, seed: int) -> list[np.ndarray |
 
 @dataclass(frozen=True)
 class StartTask:
-    """One start, as sent to a worker: the problem (object, or its document for another process)."""
+    """One start, as run by the caller or a worker.
+
+    The problem travels to another process as its document (``Problem.to_dict``, a
+    kB, not the Pinocchio model) and a worker rebuilds it once (1.5 s for ur5) (:func:`_problem_of`),
+    however many starts it runs; the caller uses the object itself.
+    """
 
     problem: Problem | dict
     x0: np.ndarray | None
     solve_one: SolveOne
     auto: AutoTerms | None = None
     options: dict = field(default_factory=dict)
+
+    def __getstate__(self) -> dict:
+        state = dict(self.__dict__)
+        if isinstance(state["problem"], Problem):
+            state["problem"] = state["problem"].to_dict()  # 0.4 ms for ur5
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
 
 
 @lru_cache(maxsize=8)
@@ -115,7 +129,7 @@ def _problem_of(text: str) -> Problem:
 
 
 def run_start(task: StartTask) -> Result:
-    """Solve one start (terms="auto" if ``task.auto``); runs in a worker."""
+    """Solve one start (terms="auto" if ``task.auto``); runs in the caller or a worker."""
     problem = task.problem
     if isinstance(problem, dict):
         problem = _problem_of(json.dumps(problem, sort_keys=True))
@@ -153,11 +167,9 @@ def solve_multistart(
         If no start succeeded, start 0's Result (its status says why).
     """
     n = check_starts(starts)
-    executor = make_executor(workers, client)
+    executor = make_executor(workers, client, caller=True)
     base = replace(problem, terms=1) if auto is not None else problem
-    local = isinstance(executor, InProcessExecutor)
-    payload: Problem | dict = problem if local else problem.to_dict()
-    tasks = [StartTask(payload, x0, solve_one, auto, options) for x0 in start_vectors(base, n, seed)]
+    tasks = [StartTask(problem, x0, solve_one, auto, options) for x0 in start_vectors(base, n, seed)]
     clock = time.perf_counter()
     with executor:
         outcomes = executor.run(run_start, tasks)

@@ -10,3 +10,13 @@ def square_or_fail(x: int) -> int:
     if x == 5:
         raise ValueError(f"five is not allowed (got {x})")
     return x * x
+
+
+def pid_and_square(x: int) -> tuple[int, int]:
+    """(the process that ran it, x^2) after 20 ms; x == 5 raises."""
+    import time
+
+    time.sleep(0.02)
+    if x == 5:
+        raise ValueError(f"five is not allowed (got {x})")
+    return os.getpid(), x * x

@@ -1,5 +1,6 @@
 """Executors: results in submission order, a task's error or its worker's death stays its own."""
 
+import os
 import subprocess
 import sys
 
@@ -7,7 +8,7 @@ import pytest
 
 from planner import InvalidInputError
 from planner.solvers.executor import InProcessExecutor, ProcessExecutor, connect, make_executor
-from tests.solvers.executor_tasks import square_or_fail
+from tests.solvers.executor_tasks import pid_and_square, square_or_fail
 
 
 def test_a_crashed_worker_fails_only_its_task():
@@ -18,6 +19,21 @@ def test_a_crashed_worker_fails_only_its_task():
     assert "worker process running it died" in out[3].error
     assert out[5].error == "ValueError: five is not allowed (got 5)"
     assert [o.ok for o in out].count(False) == 2
+
+
+def test_the_caller_works_too_and_results_keep_their_order():
+    seen = []
+    with ProcessExecutor(2, caller=True) as ex:
+        assert ex.processes == 1
+        first = ex.run(pid_and_square, list(range(12)), on_outcome=lambda o: seen.append(o.index))
+        again = ex.run(pid_and_square, [7, 8])  # the same pool serves a second run
+    assert [o.index for o in first] == list(range(12)) and sorted(seen) == list(range(12))
+    assert [o.value[1] if o.ok else None for o in first] == [i * i if i != 5 else None for i in range(12)]
+    assert first[5].error == "ValueError: five is not allowed (got 5)"
+    pids = {o.value[0] for o in first if o.ok}
+    assert os.getpid() in pids and len(pids) <= 2  # the caller ran some; at most one worker process
+    assert [o.value[1] for o in again] == [49, 64]
+    assert ex._live is None  # closed: no worker process left
 
 
 def test_in_process_executor_keeps_errors_per_task():
