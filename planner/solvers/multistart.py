@@ -7,10 +7,17 @@ amplitude ``SPREAD * span_j / k`` for term k of joint j (``span_j`` the joint's
 motion, at least ``MIN_SPAN_RAD``), halved until the start keeps the problem's
 kinematic limits (position limits, state box, velocity, acceleration and jerk
 limits) on a fine grid. The boundary states are untouched (the quintic absorbs
-any coefficients). The starts run on an :class:`~planner.solvers.executor.Executor`
-(this process, local worker processes or Dask) and come back in start order, so
-the plan kept - the cheapest that succeeded, the lowest index on a tie - is the
-same for a given seed whatever the number of workers.
+any coefficients).
+
+The starts run on an :class:`~planner.solvers.executor.Executor` (this process,
+local worker processes with this process working too, or Dask): start 0 first
+(here, while the worker processes boot), then the others with an iteration budget
+of ``BUDGET_FACTOR`` x start 0's iterations (:func:`start_budget`); a start the
+budget stopped is finished with the full limit if it is already cheaper than the
+best plan (:func:`_resume`), else its row says "max_iterations". Outcomes come back
+in start order, every decision is taken on all of them at once, so the plan kept -
+the cheapest that succeeded, the lowest index on a tie - is the same for a given
+seed whatever the number of workers.
 """
 
 from __future__ import annotations
@@ -27,16 +34,19 @@ from planner._checks import whole
 from planner.exceptions import SolveError
 from planner.model.basis import Trajectory
 from planner.model.problem import Problem
-from planner.model.result import Result
+from planner.model.result import Result, Status
 from planner.model.search import StartOutcome
 from planner.nlp.program import NLP
 from planner.solvers.auto_terms import AutoTerms, SolveOne, solve_auto_terms
-from planner.solvers.executor import make_executor
+from planner.solvers.executor import Executor, Outcome, make_executor
 
 SPREAD = 0.5  # amplitude of the first term, as a fraction of the joint's motion
 MIN_SPAN_RAD = 0.5  # a joint that barely moves is still perturbed by this much motion [rad]
 SHRINK_STEPS = 12  # halvings tried before a start falls back to the cubic guess
 GRID_POINTS = 201  # where a perturbed start's kinematic limits are checked
+BUDGET_FACTOR = 2  # a perturbed start gets this many times the cubic start's iterations ...
+MIN_BUDGET = 20  # ... and at least this many
+LIMIT_FLOOR = 200  # the smallest back-end default maxiter (sqp): a budget never raises a limit
 
 
 def check_starts(starts: object) -> int:
@@ -138,6 +148,43 @@ def run_start(task: StartTask) -> Result:
     return task.solve_one(problem, x0=task.x0, **task.options)
 
 
+def start_budget(first: Outcome, options: dict) -> int | None:
+    """maxiter of the perturbed starts: ``BUDGET_FACTOR`` x the cubic start's iterations.
+
+    A start far from its optimum (4x the cubic's iterations on the vertical arm, ending
+    in its worst optimum) would otherwise hold a worker for most of the run. The budget
+    depends on start 0 alone, so a seed's result is the same for any number of workers;
+    None (no budget) when start 0 raised or the budget would not lower the limit.
+    """
+    if not first.ok:
+        return None
+    budget = max(MIN_BUDGET, BUDGET_FACTOR * int(first.value.nit))
+    return budget if budget < (options.get("maxiter") or LIMIT_FLOOR) else None
+
+
+def _resume(executor: Executor, outcomes: list[Outcome], budget: int | None, cubic: StartTask) -> int:
+    """Finish, with the full limit, every start the budget stopped that is cheaper than the best plan.
+
+    Such a start could still become the best, so it is not dropped; the others stay
+    "max_iterations" (their rows say so). Decided on all starts' outcomes at once, so
+    it too is the same for any number of workers. Returns how many were resumed.
+    """
+    if not budget:
+        return 0
+    done = [o.value.cost for o in outcomes if o.ok and o.value.success]
+    best = min(done) if done else float("inf")
+    stopped = [o for o in outcomes[1:] if o.ok and o.value.status == Status.MAX_ITERATIONS]
+    again = [o for o in stopped if o.value.cost < best]
+    tasks = [replace(cubic, x0=np.asarray(o.value.x, dtype=float)) for o in again]
+    for first, later in zip(again, executor.run(run_start, tasks)):
+        if later.ok:
+            a, b = first.value, later.value
+            time_s, nit, nfev = a.solve_time_s + b.solve_time_s, a.nit + b.nit, a.nfev + b.nfev
+            merged = replace(b, nit=nit, nfev=nfev, solve_time_s=time_s, initial_cost=a.initial_cost)
+            outcomes[first.index] = Outcome(first.index, merged)
+    return len(again)
+
+
 def solve_multistart(
     problem: Problem,
     solve_one: SolveOne,
@@ -172,7 +219,12 @@ def solve_multistart(
     tasks = [StartTask(problem, x0, solve_one, auto, options) for x0 in start_vectors(base, n, seed)]
     clock = time.perf_counter()
     with executor:
-        outcomes = executor.run(run_start, tasks)
+        outcomes = executor.run(run_start, tasks[:1])  # the cubic start first (here, as the pool boots)
+        budget = start_budget(outcomes[0], options) if auto is None else None
+        capped = dict(options, maxiter=budget) if budget else options
+        rest = executor.run(run_start, [replace(t, options=capped) for t in tasks[1:]])
+        outcomes += [replace(o, index=o.index + 1) for o in rest]
+        resumed = _resume(executor, outcomes, budget, tasks[0])
     wall = time.perf_counter() - clock
     rows = []
     for o in outcomes:
@@ -193,6 +245,12 @@ def solve_multistart(
     initial = outcomes[0].value.initial_cost if outcomes[0].ok else chosen.initial_cost
     ok = sum(1 for r in rows if r.status == "success")
     note = f"best of {n} starts: start {best.index} ({ok} succeeded, seed {seed})"
+    if budget:
+        stopped = sum(1 for o in rest if o.ok and o.value.status == Status.MAX_ITERATIONS)
+        note += (
+            f"; the other starts' budget: {budget} iterations ({BUDGET_FACTOR} x the cubic start's, "
+            f"at least {MIN_BUDGET}), {stopped} stopped there, {resumed} of them resumed"
+        )
     return replace(
         chosen,
         initial_cost=initial,

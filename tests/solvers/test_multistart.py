@@ -97,3 +97,44 @@ def test_starts_work_with_terms_auto(problem, tmp_path):
 def test_bad_settings_name_the_value(problem, kwargs, text):
     with pytest.raises(InvalidInputError, match=text):
         solve(problem, **kwargs)
+
+
+@pytest.fixture(scope="module")
+def fine(arm):
+    """K = 3 on 201 samples: start 10 of seed 0 needs 105 iterations (the cubic 25) for the worst optimum."""
+    return Problem(arm, np.deg2rad(Q0_DEG), np.deg2rad(QF_DEG), tf=1.5, terms=3, samples=201)
+
+
+def test_a_slow_start_stops_at_the_budget_for_any_number_of_workers(fine):
+    one = solve(fine, starts=11, seed=0, workers=1)
+    two = solve(fine, starts=11, seed=0, workers=2)
+    assert [(s.cost, s.status) for s in one.starts] == [(s.cost, s.status) for s in two.starts]
+    np.testing.assert_array_equal(one.x, two.x)
+    assert one.starts[0].cost == pytest.approx(81.08, abs=0.01)
+    assert one.cost == pytest.approx(23.62, abs=0.01)  # start 2: not touched by the budget
+    slow = one.starts[10]
+    assert slow.status == "max_iterations" and "iteration limit (50) reached" in slow.message
+    assert slow.cost == pytest.approx(105.04, abs=0.01)  # heading for 104.77 (105 iterations unbudgeted)
+    assert [s.status for s in one.starts].count("max_iterations") == 1
+    note = "budget: 50 iterations (2 x the cubic start's, at least 20), 1 stopped there, 0 of them resumed"
+    assert note in one.message
+
+
+def test_a_budgeted_start_cheaper_than_the_best_is_finished(fine):
+    from planner.solvers.dispatch import solve as solve_one
+    from planner.solvers.executor import InProcessExecutor, Outcome
+    from planner.solvers.multistart import StartTask, _resume
+
+    xs = start_vectors(fine, 3, seed=0)
+    cubic = solve(fine)  # 81.08, success
+    stopped = solve(fine, x0=xs[2], maxiter=10)  # on its way to 23.62: already 35.42
+    assert stopped.status == "max_iterations" and stopped.cost == pytest.approx(35.42, abs=0.01)
+    worse = solve(fine, x0=xs[1], maxiter=5)  # 5 iterations in, above the best: left as it is
+    assert worse.status == "max_iterations" and worse.cost > cubic.cost
+    outcomes = [Outcome(0, cubic), Outcome(1, worse), Outcome(2, stopped)]
+    task = StartTask(fine, None, solve_one)
+    assert _resume(InProcessExecutor(), outcomes, 10, task) == 1
+    assert outcomes[1].value is worse
+    done = outcomes[2].value
+    assert done.success and done.cost == pytest.approx(23.62, abs=0.01)
+    assert done.nit > stopped.nit and done.solve_time_s > stopped.solve_time_s
