@@ -8,6 +8,12 @@ optimal only in the mean-square sense); stop when J decreased by less than
 certified solve, so the constraints hold at every K that succeeded. The plan
 returned is the cheapest K that succeeded; a K that did not succeed ends the
 search (its row says why) and the best earlier plan is returned.
+
+The samples stay the problem's at every K: they define the cost integral and the
+constraint grid the user asked for (a Problem cannot tell a chosen 101 from the
+default), so K stops at the most terms they resolve, 8 (K + 1) + 1 <= samples
+(:mod:`planner.model.resolution`; 101 samples resolve K = 11, above the default
+max_terms 8), and the message says so when that is what stopped it.
 """
 
 from __future__ import annotations

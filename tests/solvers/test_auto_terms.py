@@ -94,3 +94,18 @@ def test_auto_terms_settings_validate():
     assert AutoTerms().max_terms == 8 and AutoTerms().tol == 1e-4
     with pytest.raises(InvalidInputError, match="max_terms"):
         AutoTerms(max_terms=True)
+
+
+def test_ur5_auto_closes_most_of_the_gap_to_collocation():
+    """The README's ur5 move, URDF limits: K = 2 costs 857.64, CasADi+IPOPT collocation 711.31."""
+    import robots
+    from planner import Problem
+
+    q0, qf = [0, -1.2, 1, -1.4, -1.5, 0], [0.6, -1, 0.8, -1.2, -1.3, 0.3]
+    res = solve(Problem(robots.load("ur5"), q0, qf, tf=2.0), terms="auto", max_terms=6)
+    costs = [r.cost for r in res.cost_by_terms]
+    assert res.success and all(r.status == "success" for r in res.cost_by_terms)
+    assert costs[1] == pytest.approx(857.64, abs=0.01)
+    assert all(b <= a for a, b in itertools.pairwise(costs))
+    assert res.cost == pytest.approx(730.72, abs=0.02) and res.trajectory.fourier_terms == 6
+    assert (costs[1] - res.cost) / (costs[1] - 711.31) > 0.85  # 86.7 % of the gap closed
