@@ -1,16 +1,22 @@
 """terms="auto", multi-start and batch planning: measured on this machine, written to results/.
 
-    python benchmarks/bench_terms_starts.py [--ur5] [--quick]
+    python benchmarks/bench_terms_starts.py [--quick] [--repeats R]
 
-1. Example 1 (unconstrained) with terms="auto" at 101 and 201 samples: J per K, the
-   K chosen, time; against the true optimum 96.90 and, if casadi is installed, a
-   minimal Hermite-Simpson collocation solved by IPOPT in the same run.
-2. Multi-start on a 3-link arm in a vertical plane (gravity) where the cubic start
-   ends in a worse local optimum: 16 starts in this process vs on 2 worker processes,
-   against 16 x the time of one start.
-3. Batch: the same problems on local worker processes and on a Dask LocalCluster
+1. Example 1 (unconstrained) with terms="auto" at 101 and 201 samples: J per K, the K
+   chosen and the time, against the true optimum 96.90 and CasADi + IPOPT Hermite-Simpson
+   collocation (benchmarks/peers/casadi_collocation.py: build + solve) in the same run.
+2. The README's ur5 move (tf = 2 s, URDF limits) with terms="auto": J per K and the share
+   of the gap K = 2 -> collocation closed, the collocation solved from our K = 2 plan in
+   the same run (skipped with --quick).
+3. Multi-start on a 3-link arm in a vertical plane (gravity), K = 3 on 201 samples, where
+   the cubic start ends in a worse local optimum: 16 starts in this process and on 2
+   workers (this process + 1 worker process), the first call of a fresh process (the
+   forkserver boots) and later calls, against two "16 single-start times": 16 x the cubic
+   start's time, and the 16 starts solved one after the other (their serial time). The
+   machine is shared: the runs are interleaved R times (medians), and the parallel
+   capacity available at the time (a pure-Python loop on 1 and 2 processes) is printed.
+4. Batch: the same problems on local worker processes and on a Dask LocalCluster
    (2 worker processes): wall time and the overhead per problem.
-4. ``--ur5``: the README's ur5 move with terms="auto" (minutes).
 
 Writes benchmarks/results/terms_starts.json (with machine info).
 """
@@ -21,6 +27,7 @@ import argparse
 import json
 import os
 import platform
+import subprocess
 import sys
 import tempfile
 import time
@@ -32,8 +39,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import robots  # noqa: E402
+from benchmarks.common.evaluate import Case, evaluate  # noqa: E402
 from planner import Problem, solve  # noqa: E402
+from planner.model.basis import Trajectory  # noqa: E402
 from planner.model.paper import example1  # noqa: E402
+from planner.solvers import multistart as ms  # noqa: E402
 from robots.three_link import three_link_urdf  # noqa: E402
 
 TRUE_OPTIMUM = 96.90
@@ -41,6 +51,7 @@ ARM_Q0_DEG, ARM_QF_DEG = (-45.0, -180.0, 90.0), (0.0, 135.0, 0.0)
 UR5_Q0 = (0.0, -1.2, 1.0, -1.4, -1.5, 0.0)
 UR5_QF = (0.6, -1.0, 0.8, -1.2, -1.3, 0.3)
 UR5_COLLOCATION = 711.31  # CasADi + IPOPT collocation started from our K = 2 plan (issue 11)
+STARTS = 16
 
 
 def machine() -> dict:
@@ -61,136 +72,220 @@ def machine() -> dict:
     }
 
 
-def auto_terms(samples: int) -> dict:
-    """Example 1 with terms="auto": the table and the gap to the true optimum."""
-    res = solve(example1("unconstrained", samples=samples), terms="auto")
+def auto_row(res) -> dict:
+    """A terms="auto" Result as a JSON row, with its table of J per K."""
     return {
-        "samples": samples,
         "status": str(res.status),
         "cost": res.cost,
         "terms": res.trajectory.fourier_terms,
-        "gap_to_96_90": res.cost / TRUE_OPTIMUM - 1.0,
+        "iterations": res.nit,
         "time_s": res.solve_time_s,
+        "message": res.message,
         "cost_by_terms": [r.to_dict() for r in res.cost_by_terms],
     }
 
 
-def two_link_torques(ca, q, qd, u):
-    """Inverse dynamics of the paper's two-link arm (no gravity in its plane), CasADi expressions."""
-    m, inertia, l1, d = 1.0, 0.1, 1.0, 0.5
-    c2, s2 = ca.cos(q[1]), ca.sin(q[1])
-    m11 = 2 * inertia + m * d**2 + m * (l1**2 + d**2 + 2 * l1 * d * c2)
-    m12 = inertia + m * (d**2 + l1 * d * c2)
-    m22 = inertia + m * d**2
-    h = m * l1 * d * s2
-    tau1 = m11 * u[0] + m12 * u[1] - h * qd[1] ** 2 - 2 * h * qd[0] * qd[1]
-    tau2 = m12 * u[0] + m22 * u[1] + h * qd[0] ** 2
-    return ca.vertcat(tau1, tau2)
-
-
-def casadi_collocation(intervals: int = 50) -> dict | None:
-    """Minimal Hermite-Simpson collocation of Example 1 (q, qd, qdd at 2N+1 points), IPOPT."""
+def collocation(problem: Problem, start, intervals: int = 100) -> dict | None:
+    """The peer CasADi + IPOPT Hermite-Simpson collocation of ``problem`` from ``start``, judged densely."""
     try:
-        import casadi as ca
-    except ImportError:
+        from benchmarks.peers.casadi_collocation import Collocation
+    except ImportError:  # casadi is optional
         return None
-    import pinocchio as pin
-
-    robot = robots.load("two-link")
-    rng = np.random.default_rng(0)
-    for _ in range(5):  # the closed form above is the model's: check it against RNEA
-        q, qd, u = rng.normal(size=(3, 2))
-        ref = pin.rnea(robot.model, robot.model.createData(), robot.configuration(q)[0], qd, u)
-        assert np.allclose(np.array(two_link_torques(ca, q, qd, u)).ravel(), ref, atol=1e-9)
-    start = time.perf_counter()
-    P, h = 2 * intervals + 1, 1.0 / intervals
-    Q, QD, U = (ca.MX.sym(s, 2, P) for s in ("Q", "QD", "U"))
-    tau = ca.hcat([two_link_torques(ca, Q[:, k], QD[:, k], U[:, k]) for k in range(P)])
-    w = np.zeros(P)
-    w[0:-1:2] += 1
-    w[2::2] += 1
-    w[1::2] += 4
-    cost = ca.sum2(ca.sum1(tau**2) * ca.DM(w * h / 6).T)
-    a, mid, b = slice(0, -1, 2), slice(1, None, 2), slice(2, None, 2)
-    g = ca.vertcat(
-        ca.vec(QD[:, mid] - (QD[:, a] + QD[:, b]) / 2 - h / 8 * (U[:, a] - U[:, b])),
-        ca.vec(Q[:, mid] - (Q[:, a] + Q[:, b]) / 2 - h / 8 * (QD[:, a] - QD[:, b])),
-        ca.vec(QD[:, b] - QD[:, a] - h / 6 * (U[:, a] + 4 * U[:, mid] + U[:, b])),
-        ca.vec(Q[:, b] - Q[:, a] - h / 6 * (QD[:, a] + 4 * QD[:, mid] + QD[:, b])),
-    )
-    x = ca.vertcat(ca.vec(Q), ca.vec(QD), ca.vec(U))
-    q0, qf = np.deg2rad([0.0, 30.0]), np.deg2rad([120.0, 60.0])
-    lo, hi = np.full((3, 2, P), -np.inf), np.full((3, 2, P), np.inf)
-    for k, (first, last) in enumerate([(q0, qf), (np.zeros(2), np.zeros(2))]):
-        lo[k, :, 0] = hi[k, :, 0] = first
-        lo[k, :, -1] = hi[k, :, -1] = last
-    solver = ca.nlpsol(
-        "hs",
-        "ipopt",
-        {"x": x, "f": cost, "g": g},
-        {"print_time": False, "ipopt": {"print_level": 0, "tol": 1e-10, "sb": "yes"}},
-    )
-    built = time.perf_counter() - start
-    cubic = solve(example1("unconstrained"), maxiter=1)  # any guess: IPOPT from the cubic-like plan
-    t = np.linspace(0.0, 1.0, P)
-    guess = np.concatenate([cubic.trajectory(t, k).T.reshape(-1, order="F") for k in range(3)])
-    start = time.perf_counter()
-    sol = solver(
-        x0=guess, lbx=lo.transpose(0, 2, 1).reshape(-1), ubx=hi.transpose(0, 2, 1).reshape(-1), lbg=0, ubg=0
-    )
-    elapsed = time.perf_counter() - start
-    stats = solver.stats()
+    case = Case.from_problem("case", problem)
+    col = Collocation(case, intervals=intervals)
+    res = col.solve(col.guess(start))
+    ev = evaluate(case, col.trajectory(res))
     return {
-        "points": P,
-        "status": stats["return_status"],
-        "cost": float(sol["f"]),
-        "build_time_s": built,
-        "solve_time_s": elapsed,
-        "iterations": int(stats["iter_count"]),
+        "intervals": intervals,
+        "status": res.status,
+        "cost": ev.cost,
+        "own_cost": res.objective,
+        "worst_relative_violation": ev.worst_relative,
+        "iterations": res.iterations,
+        "build_time_s": col.build_time_s,
+        "solve_time_s": res.solve_time_s,
+        "time_s": col.build_time_s + res.solve_time_s,
     }
+
+
+def print_table(label: str, rows: list[dict]) -> None:
+    print(f"   {label}:  K   J            status       time [s]")
+    for r in rows:
+        cells = f"{r['terms']:2d}  {r['cost']:11.4f}  {r['status']:12s} {r['solve_time_s']:7.2f}"
+        print(f"   {'':{len(label)}}   {cells}")
+
+
+def example1_section(report: dict) -> None:
+    print(f"1. Example 1, terms=auto (true optimum {TRUE_OPTIMUM})")
+    cubic = Trajectory.cubic(
+        0.0, 1.0, np.deg2rad([0.0, 30.0]), np.deg2rad([120.0, 60.0]), np.zeros(2), np.zeros(2), 0
+    )
+    col = collocation(example1("unconstrained"), cubic)
+    report["example1_casadi_collocation"] = col
+    for samples in (101, 201):
+        r = auto_row(solve(example1("unconstrained", samples=samples), terms="auto"))
+        r["gap_to_96_90"] = r["cost"] / TRUE_OPTIMUM - 1.0
+        r["time_over_collocation"] = r["time_s"] / col["time_s"] if col else None
+        report[f"example1_auto_{samples}"] = r
+        print_table(f"{samples} samples", r["cost_by_terms"])
+        print(
+            f"   -> K = {r['terms']}, J = {r['cost']:.4f} ({100 * r['gap_to_96_90']:+.3f} % from 96.90), "
+            f"{r['iterations']} iterations, {r['time_s']:.2f} s"
+            + (f" = {r['time_over_collocation']:.1f} x the collocation's" if col else "")
+        )
+    if col:
+        print(
+            f"   CasADi+IPOPT Hermite-Simpson, {col['intervals']} intervals, from the cubic: "
+            f"J {col['cost']:.4f} "
+            f"({col['status']}, {col['iterations']} iterations), build {col['build_time_s']:.2f} s + "
+            f"solve {col['solve_time_s']:.2f} s = {col['time_s']:.2f} s"
+        )
+
+
+def ur5_section(report: dict) -> None:
+    problem = Problem(robots.load("ur5"), UR5_Q0, UR5_QF, tf=2.0)
+    r = auto_row(solve(problem, terms="auto"))
+    k2 = next(row["cost"] for row in r["cost_by_terms"] if row["terms"] == 2)
+    col = collocation(problem, solve(problem).trajectory)  # from our K = 2 plan, as in the issue
+    target = col["cost"] if col else UR5_COLLOCATION
+    r["collocation_from_k2"] = col
+    r["gap_closed"] = (k2 - r["cost"]) / (k2 - target)
+    report["ur5_auto"] = r
+    print("2. ur5 (README move, URDF limits), terms=auto")
+    print_table("ur5", r["cost_by_terms"])
+    print(
+        f"   -> K = {r['terms']}, J = {r['cost']:.2f} ({r['status']}), {r['time_s']:.1f} s; "
+        f"gap K=2 {k2:.2f} -> "
+        f"collocation {target:.2f} closed {100 * r['gap_closed']:.1f} %"
+    )
+    if col:
+        print(
+            f"   CasADi+IPOPT from our K = 2 plan: J {col['cost']:.2f} ({col['status']}, worst violation "
+            f"{100 * col['worst_relative_violation']:.2f} % of a limit), {col['time_s']:.1f} s"
+        )
 
 
 def arm_problem(directory: Path) -> Problem:
     path = directory / "three_link.urdf"
     path.write_text(three_link_urdf())
     robot = robots.load(str(path))
-    # The tests' case (K = 2, 101 samples) at K = 3 on 201 samples: about 1 s a start, so the
-    # pool's start-up (forking 2 workers, loading the URDF there) is not most of what is timed.
+    # The tests' case at K = 3 on 201 samples: about 0.2 s a start, start 10 a slow one (105 iterations).
     return Problem(robot, np.deg2rad(ARM_Q0_DEG), np.deg2rad(ARM_QF_DEG), tf=1.5, terms=3, samples=201)
 
 
-def multistart(problem: Problem, starts: int) -> dict:
-    """One start (median of 3) vs ``starts`` in this process vs on 2 worker processes."""
-    single = []
-    for _ in range(3):
+def _burn(_: object = None) -> float:
+    clock, total = time.perf_counter(), 0
+    for i in range(3_000_000):
+        total += i
+    return time.perf_counter() - clock
+
+
+def capacity() -> float:
+    """The parallel speed-up 2 processes get right now: 2 x one loop's time / the wall of two at once."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    one = _burn()
+    with ProcessPoolExecutor(2) as pool:
+        pool.submit(_burn).result()
+        clock = time.perf_counter()
+        list(pool.map(_burn, range(2)))
+        both = time.perf_counter() - clock
+    return 2 * one / both
+
+
+def child(urdf: str, starts: int) -> None:
+    """--child: in a fresh process, the first and the second 2-worker multi-start (JSON on stdout)."""
+    robot = robots.load(urdf)
+    problem = Problem(robot, np.deg2rad(ARM_Q0_DEG), np.deg2rad(ARM_QF_DEG), tf=1.5, terms=3, samples=201)
+    out = []
+    for _ in range(2):
+        clock = time.perf_counter()
+        res = solve(problem, starts=starts, seed=0, workers=2)
+        out.append({"wall_s": time.perf_counter() - clock, "costs": [s.cost for s in res.starts]})
+    print(json.dumps(out))
+
+
+def multistart(directory: Path, starts: int, repeats: int) -> dict:
+    """Interleaved runs: the cubic start, the starts serially (with and without budget), on 2 workers."""
+    problem = arm_problem(directory)
+    urdf = str(directory / "three_link.urdf")
+    runs: dict[str, list] = {
+        k: [] for k in ("cubic", "serial", "serial_no_budget", "cold", "warm", "capacity")
+    }
+    solve(problem, starts=2, seed=0, workers=2)  # this process's forkserver is up: "warm" from here on
+    for _ in range(repeats):
+        runs["capacity"].append(capacity())
         clock = time.perf_counter()
         cubic = solve(problem)
-        single.append(time.perf_counter() - clock)
-    one = float(np.median(single))
-    runs = {}
-    for label, workers in (("serial", 1), ("workers_2_first", 2), ("workers_2", 2)):
+        runs["cubic"].append(time.perf_counter() - clock)
         clock = time.perf_counter()
-        res = solve(problem, starts=starts, seed=0, workers=workers)
-        runs[label] = {
-            "wall_s": time.perf_counter() - clock,
-            "cost": res.cost,
-            "costs": [s.cost for s in res.starts],
-        }
-    same = runs["serial"]["costs"] == runs["workers_2"]["costs"] == runs["workers_2_first"]["costs"]
+        serial = solve(problem, starts=starts, seed=0, workers=1)
+        runs["serial"].append(time.perf_counter() - clock)
+        floor, ms.LIMIT_FLOOR = ms.LIMIT_FLOOR, 0  # no budget: every start runs to its end
+        clock = time.perf_counter()
+        unbudgeted = solve(problem, starts=starts, seed=0, workers=1)
+        runs["serial_no_budget"].append(time.perf_counter() - clock)
+        ms.LIMIT_FLOOR = floor
+        clock = time.perf_counter()
+        warm = solve(problem, starts=starts, seed=0, workers=2)
+        runs["warm"].append(time.perf_counter() - clock)
+        cmd = [sys.executable, __file__, "--child", urdf, str(starts)]
+        fresh = json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
+        runs["cold"].append(fresh[0]["wall_s"])
+    med = {k: float(np.median(v)) for k, v in runs.items()}
+    costs = [s.cost for s in serial.starts]
+    same = costs == [s.cost for s in warm.starts] == fresh[0]["costs"] == fresh[1]["costs"]
     return {
         "starts": starts,
+        "repeats": repeats,
+        "runs_s": runs,
+        "median_s": med,
         "cubic_cost": cubic.cost,
-        "best_cost": runs["workers_2"]["cost"],
-        "single_start_s": one,
-        "serial_s": runs["serial"]["wall_s"],
-        "workers_2_first_s": runs["workers_2_first"]["wall_s"],
-        "workers_2_s": runs["workers_2"]["wall_s"],
-        "ratio_to_n_single": runs["workers_2"]["wall_s"] / (starts * one),
-        "ratio_first_to_n_single": runs["workers_2_first"]["wall_s"] / (starts * one),
-        "ratio_to_serial": runs["workers_2"]["wall_s"] / runs["serial"]["wall_s"],
+        "cubic_iterations": cubic.nit,
+        "best_cost": warm.cost,
+        "message": warm.message,
+        "start_rows": [s.to_dict() for s in serial.starts],
+        "sum_start_solve_s": sum(s.solve_time_s for s in serial.starts),
+        "sum_start_solve_no_budget_s": sum(s.solve_time_s for s in unbudgeted.starts),
+        "same_plan_budget_or_not": unbudgeted.cost == serial.cost,
+        "ratio_to_16_cubic": med["warm"] / (starts * med["cubic"]),
+        "ratio_to_serial": med["warm"] / med["serial"],
+        "ratio_cold_to_16_cubic": med["cold"] / (starts * med["cubic"]),
+        "ratio_cold_to_serial": med["cold"] / med["serial"],
+        "ratio_no_budget_serial_to_16_cubic": med["serial_no_budget"] / (starts * med["cubic"]),
+        "ideal_ratio_to_serial": 1.0 / med["capacity"],
         "same_for_1_and_2_workers": same,
-        "distinct_costs": sorted({round(c, 2) for c in runs["serial"]["costs"]}),
+        "distinct_costs": sorted({round(c, 2) for c in costs if np.isfinite(c)}),
     }
+
+
+def multistart_section(report: dict, starts: int, repeats: int) -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        m = multistart(Path(tmp), starts, repeats)
+    report["multistart"] = m
+    med, n = m["median_s"], starts
+    print(
+        f"3. Multi-start, 3-link vertical arm (K = 3, 201 samples): cubic start J {m['cubic_cost']:.2f} "
+        f"({m['cubic_iterations']} iterations), best of {n} {m['best_cost']:.2f}; "
+        f"optima {m['distinct_costs']}"
+    )
+    print(f"   medians of {repeats} interleaved runs [s]; 2 processes' capacity now: {med['capacity']:.2f}x")
+    print(f"   {'run':34s} {'wall':>6s}  {f'/ ({n} x cubic)':>14s}  {'/ serial':>8s}")
+    lines = [
+        ("one start (the cubic)", med["cubic"]),
+        (f"{n} starts, serial, no budget", med["serial_no_budget"]),
+        (f"{n} starts, serial (budget)", med["serial"]),
+        (f"{n} starts, 2 workers, first call", med["cold"]),
+        (f"{n} starts, 2 workers", med["warm"]),
+    ]
+    for label, wall in lines:
+        print(f"   {label:34s} {wall:6.2f}  {wall / (n * med['cubic']):14.2f}  {wall / med['serial']:8.2f}")
+    print(
+        f"   sum of the starts' solve times: {m['sum_start_solve_s']:.2f} s (no budget "
+        f"{m['sum_start_solve_no_budget_s']:.2f} s, same plan: {m['same_plan_budget_or_not']}); ideal "
+        f"2-worker / serial at this capacity: {m['ideal_ratio_to_serial']:.2f}; same plan on 1 and 2 "
+        f"workers: {m['same_for_1_and_2_workers']}"
+    )
 
 
 def batch_overhead(count: int) -> dict:
@@ -229,67 +324,24 @@ def batch_overhead(count: int) -> dict:
     return out
 
 
-def ur5_auto() -> dict:
-    """The README's ur5 move (tf = 2 s, URDF limits): K = 2 against terms="auto"."""
-    robot = robots.load("ur5")
-    res = solve(Problem(robot, UR5_Q0, UR5_QF, tf=2.0), terms="auto")
-    k2 = next(r.cost for r in res.cost_by_terms if r.terms == 2)
-    return {
-        "status": str(res.status),
-        "cost": res.cost,
-        "terms": res.trajectory.fourier_terms,
-        "time_s": res.solve_time_s,
-        "gap_closed": (k2 - res.cost) / (k2 - UR5_COLLOCATION),
-        "message": res.message,
-        "cost_by_terms": [r.to_dict() for r in res.cost_by_terms],
-    }
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--ur5", action="store_true", help="also the ur5 move (minutes)")
-    parser.add_argument("--quick", action="store_true", help="8 starts and 4 batch problems")
+    parser.add_argument("--quick", action="store_true", help="no ur5, 8 starts, 1 repeat, 4 batch problems")
+    parser.add_argument("--repeats", type=int, default=3, help="interleaved multi-start runs (medians)")
+    parser.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.child:
+        child(args.child[0], int(args.child[1]))
+        return
     report: dict = {"machine": machine()}
-    print("1. Example 1, terms=auto (true optimum 96.90)")
-    print("   samples   K      J    gap [%]  time [s]  J per K")
-    for samples in (101, 201):
-        r = auto_terms(samples)
-        report[f"example1_auto_{samples}"] = r
-        table = ", ".join(f"{row['cost']:.4f}" for row in r["cost_by_terms"])
-        print(
-            f"   {samples:7d}  {r['terms']:2d}  {r['cost']:.4f}  {100 * r['gap_to_96_90']:7.3f}  "
-            f"{r['time_s']:8.2f}  {table}"
-        )
-    col = casadi_collocation()
-    report["example1_casadi_collocation"] = col
-    if col:
-        print(
-            f"   CasADi+IPOPT Hermite-Simpson, {col['points']} points: J {col['cost']:.4f} "
-            f"({col['status']}), "
-            f"build {col['build_time_s']:.2f} s + solve {col['solve_time_s']:.2f} s"
-        )
-    starts = 8 if args.quick else 16
-    with tempfile.TemporaryDirectory() as tmp:
-        m = multistart(arm_problem(Path(tmp)), starts)
-    report["multistart"] = m
-    print(
-        f"2. Multi-start, 3-link vertical arm: cubic start J {m['cubic_cost']:.2f}, best of {starts} "
-        f"{m['best_cost']:.2f}; local optima {m['distinct_costs']}"
-    )
-    print(
-        f"   one start {m['single_start_s']:.3f} s; {starts} starts: in-process {m['serial_s']:.2f} s, "
-        f"2 workers {m['workers_2_s']:.2f} s (first pool {m['workers_2_first_s']:.2f} s)"
-    )
-    print(
-        f"   2 workers / ({starts} x one start) = {m['ratio_to_n_single']:.2f} (first pool "
-        f"{m['ratio_first_to_n_single']:.2f}); / in-process = {m['ratio_to_serial']:.2f}; "
-        f"same plan with 1 and 2 workers: {m['same_for_1_and_2_workers']}"
-    )
+    example1_section(report)
+    if not args.quick:
+        ur5_section(report)
+    multistart_section(report, 8 if args.quick else STARTS, 1 if args.quick else args.repeats)
     b = batch_overhead(4 if args.quick else 12)
     report["batch"] = b
     print(
-        f"3. Batch of {b['problems']}: local 2 workers {b['local_wall_s']:.2f} s "
+        f"4. Batch of {b['problems']}: local 2 workers {b['local_wall_s']:.2f} s "
         f"(overhead {b['local_overhead_per_problem_s']:.3f} s/problem)",
         end="",
     )
@@ -300,14 +352,7 @@ def main() -> None:
         )
     else:
         print("; Dask not installed")
-    if args.ur5:
-        u = ur5_auto()
-        report["ur5_auto"] = u
-        rows = ", ".join(f"K{r['terms']} {r['cost']:.2f} {r['status']}" for r in u["cost_by_terms"])
-        print(
-            f"4. ur5 terms=auto: J {u['cost']:.2f} at K {u['terms']} ({u['status']}), {u['time_s']:.0f} s; "
-            f"gap K=2 -> collocation closed {100 * u['gap_closed']:.0f} %; {rows}"
-        )
+    report["machine"]["load_average_end"] = os.getloadavg()
     out = ROOT / "benchmarks" / "results" / "terms_starts.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(json.dumps(report, indent=1, default=float) + "\n")
