@@ -255,7 +255,7 @@ def multistart(directory: Path, starts: int, repeats: int) -> dict:
         "ratio_no_budget_serial_to_16_cubic": med["serial_no_budget"] / (starts * med["cubic"]),
         "ideal_ratio_to_serial": 1.0 / med["capacity"],
         "same_for_1_and_2_workers": same,
-        "distinct_costs": sorted({round(c, 2) for c in costs if np.isfinite(c)}),
+        "distinct_costs": sorted({round(s.cost, 2) for s in serial.starts if s.status == "success"}),
     }
 
 

@@ -254,8 +254,8 @@ class ProcessExecutor(Executor):
 
         inflight: dict = {}
         try:
-            while self._boot is not None and self._boot.is_alive() and not stop.is_set():
-                self._boot.join(0.05)
+            while self._boot is not None and self._boot.is_alive() and pending and not stop.is_set():
+                self._boot.join(0.05)  # the caller may take every task meanwhile: then there is no wait
             while not stop.is_set():
                 with lock:
                     while pending and len(inflight) < self.processes and not suspects:
