@@ -13,7 +13,7 @@
    workers (this process + 1 worker process), the first call of a fresh process (the
    forkserver boots) and later calls, against two "16 single-start times": 16 x the cubic
    start's time, and the 16 starts solved one after the other (their serial time). The
-   machine is shared: the runs are interleaved R times (medians), and the parallel
+   machine is shared: the runs are interleaved R times (medians and minima), and the parallel
    capacity available at the time (a pure-Python loop on 1 and 2 processes) is printed.
 4. Batch: the same problems on local worker processes and on a Dask LocalCluster
    (2 worker processes): wall time and the overhead per problem.
@@ -215,9 +215,10 @@ def multistart(directory: Path, starts: int, repeats: int) -> dict:
     solve(problem, starts=2, seed=0, workers=2)  # this process's forkserver is up: "warm" from here on
     for _ in range(repeats):
         runs["capacity"].append(capacity())
-        clock = time.perf_counter()
-        cubic = solve(problem)
-        runs["cubic"].append(time.perf_counter() - clock)
+        for _ in range(5):  # one 0.2 s solve is at the mercy of the other users: five
+            clock = time.perf_counter()
+            cubic = solve(problem)
+            runs["cubic"].append(time.perf_counter() - clock)
         clock = time.perf_counter()
         serial = solve(problem, starts=starts, seed=0, workers=1)
         runs["serial"].append(time.perf_counter() - clock)
@@ -233,27 +234,39 @@ def multistart(directory: Path, starts: int, repeats: int) -> dict:
         fresh = json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
         runs["cold"].append(fresh[0]["wall_s"])
     med = {k: float(np.median(v)) for k, v in runs.items()}
+    best = {k: float(np.min(v)) for k, v in runs.items() if k != "capacity"}
+    best["capacity"] = float(np.max(runs["capacity"]))
     costs = [s.cost for s in serial.starts]
     same = costs == [s.cost for s in warm.starts] == fresh[0]["costs"] == fresh[1]["costs"]
+
+    def ratios(t: dict) -> dict:
+        return {
+            "warm_to_16_cubic": t["warm"] / (starts * t["cubic"]),
+            "warm_to_serial": t["warm"] / t["serial"],
+            "cold_to_16_cubic": t["cold"] / (starts * t["cubic"]),
+            "cold_to_serial": t["cold"] / t["serial"],
+            "serial_to_16_cubic": t["serial"] / (starts * t["cubic"]),
+            "serial_no_budget_to_16_cubic": t["serial_no_budget"] / (starts * t["cubic"]),
+            "ideal_parallel_to_serial": 1.0 / t["capacity"],
+        }
+
     return {
         "starts": starts,
         "repeats": repeats,
         "runs_s": runs,
         "median_s": med,
+        "min_s": best,
+        "ratios_of_medians": ratios(med),
+        "ratios_of_minima": ratios(best),
         "cubic_cost": cubic.cost,
         "cubic_iterations": cubic.nit,
+        "cubic_in_serial_run_s": serial.starts[0].solve_time_s,
         "best_cost": warm.cost,
         "message": warm.message,
         "start_rows": [s.to_dict() for s in serial.starts],
         "sum_start_solve_s": sum(s.solve_time_s for s in serial.starts),
         "sum_start_solve_no_budget_s": sum(s.solve_time_s for s in unbudgeted.starts),
         "same_plan_budget_or_not": unbudgeted.cost == serial.cost,
-        "ratio_to_16_cubic": med["warm"] / (starts * med["cubic"]),
-        "ratio_to_serial": med["warm"] / med["serial"],
-        "ratio_cold_to_16_cubic": med["cold"] / (starts * med["cubic"]),
-        "ratio_cold_to_serial": med["cold"] / med["serial"],
-        "ratio_no_budget_serial_to_16_cubic": med["serial_no_budget"] / (starts * med["cubic"]),
-        "ideal_ratio_to_serial": 1.0 / med["capacity"],
         "same_for_1_and_2_workers": same,
         "distinct_costs": sorted({round(s.cost, 2) for s in serial.starts if s.status == "success"}),
     }
@@ -263,28 +276,37 @@ def multistart_section(report: dict, starts: int, repeats: int) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         m = multistart(Path(tmp), starts, repeats)
     report["multistart"] = m
-    med, n = m["median_s"], starts
+    n = starts
     print(
         f"3. Multi-start, 3-link vertical arm (K = 3, 201 samples): cubic start J {m['cubic_cost']:.2f} "
         f"({m['cubic_iterations']} iterations), best of {n} {m['best_cost']:.2f}; "
         f"optima {m['distinct_costs']}"
     )
-    print(f"   medians of {repeats} interleaved runs [s]; 2 processes' capacity now: {med['capacity']:.2f}x")
-    print(f"   {'run':34s} {'wall':>6s}  {f'/ ({n} x cubic)':>14s}  {'/ serial':>8s}")
+    print(
+        f"   {repeats} interleaved runs [s]; {n} x cubic: the cubic start alone x {n}; serial: the {n} "
+        "starts one after the other; 'capacity': speed-up 2 processes got in a pure-Python loop"
+    )
+    med, best = m["median_s"], m["min_s"]
+    print(f"   {'run':34s} {'median':>7s} {f'/({n}xcubic)':>11s} {'/serial':>8s}   {'min':>6s} "
+          f"{f'/({n}xcubic)':>11s} {'/serial':>8s}")  # fmt: skip
     lines = [
-        ("one start (the cubic)", med["cubic"]),
-        (f"{n} starts, serial, no budget", med["serial_no_budget"]),
-        (f"{n} starts, serial (budget)", med["serial"]),
-        (f"{n} starts, 2 workers, first call", med["cold"]),
-        (f"{n} starts, 2 workers", med["warm"]),
+        ("one start (the cubic)", "cubic"),
+        (f"{n} starts, serial, no budget", "serial_no_budget"),
+        (f"{n} starts, serial (budget)", "serial"),
+        (f"{n} starts, 2 workers, first call", "cold"),
+        (f"{n} starts, 2 workers", "warm"),
     ]
-    for label, wall in lines:
-        print(f"   {label:34s} {wall:6.2f}  {wall / (n * med['cubic']):14.2f}  {wall / med['serial']:8.2f}")
+    for label, key in lines:
+        cells = [
+            f"{t[key]:6.2f} {t[key] / (n * t['cubic']):11.2f} {t[key] / t['serial']:8.2f}"
+            for t in (med, best)
+        ]
+        print(f"   {label:34s} {cells[0]}    {cells[1]}")
+    print(f"   capacity of 2 processes: median {med['capacity']:.2f}x, best {best['capacity']:.2f}x")
     print(
         f"   sum of the starts' solve times: {m['sum_start_solve_s']:.2f} s (no budget "
-        f"{m['sum_start_solve_no_budget_s']:.2f} s, same plan: {m['same_plan_budget_or_not']}); ideal "
-        f"2-worker / serial at this capacity: {m['ideal_ratio_to_serial']:.2f}; same plan on 1 and 2 "
-        f"workers: {m['same_for_1_and_2_workers']}"
+        f"{m['sum_start_solve_no_budget_s']:.2f} s, same plan: {m['same_plan_budget_or_not']}); "
+        f"same plan on 1 and 2 workers: {m['same_for_1_and_2_workers']}"
     )
 
 
@@ -327,7 +349,7 @@ def batch_overhead(count: int) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="no ur5, 8 starts, 1 repeat, 4 batch problems")
-    parser.add_argument("--repeats", type=int, default=3, help="interleaved multi-start runs (medians)")
+    parser.add_argument("--repeats", type=int, default=5, help="interleaved multi-start runs (medians)")
     parser.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:

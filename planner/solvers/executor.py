@@ -184,14 +184,25 @@ class ProcessExecutor(Executor):
         return ProcessPoolExecutor(workers, mp_context=self._context(), initializer=_worker_init)
 
     def _shared_pool(self):
-        """The pool of this executor; with ``caller``, the forkserver boots in the background."""
+        """The pool of this executor; with ``caller``, its processes start in the background."""
         if self._live is None:
-            if self.caller and self.start_method == "forkserver" and self._boot is None:
-                proc = self._context().Process(target=_noop)
-                self._boot = threading.Thread(target=lambda: (proc.start(), proc.join()), daemon=True)
-                self._boot.start()
             self._live = self._pool(self.processes)
+            if self.caller and self._boot is None:
+                self._boot = threading.Thread(target=self._warm, args=(self._live,), daemon=True)
+                self._boot.start()
         return self._live
+
+    def _warm(self, pool) -> None:
+        """The boot thread: the forkserver (it imports PRELOAD), then the worker processes themselves."""
+        try:
+            if self.start_method == "forkserver":
+                proc = self._context().Process(target=_noop)
+                proc.start()
+                proc.join()
+            for future in [pool.submit(_noop) for _ in range(self.processes)]:
+                future.result()
+        except Exception:  # the pool was stopped meanwhile (Ctrl-C): nothing to warm
+            pass
 
     def close(self) -> None:
         """End the worker processes (after their tasks: none is in flight between runs)."""
