@@ -1,6 +1,6 @@
 """terms="auto", multi-start and batch planning: measured on this machine, written to results/.
 
-    python benchmarks/bench_terms_starts.py [--quick] [--repeats R]
+    python benchmarks/bench_terms_starts.py [--quick] [--repeats R] [--wait-idle S]
 
 1. Example 1 (unconstrained) with terms="auto" at 101 and 201 samples: J per K, the K
    chosen and the time, against the true optimum 96.90 and CasADi + IPOPT Hermite-Simpson
@@ -52,6 +52,7 @@ UR5_Q0 = (0.0, -1.2, 1.0, -1.4, -1.5, 0.0)
 UR5_QF = (0.6, -1.0, 0.8, -1.2, -1.3, 0.3)
 UR5_COLLOCATION = 711.31  # CasADi + IPOPT collocation started from our K = 2 plan (issue 11)
 STARTS = 16
+IDLE_CAPACITY = 1.7  # --wait-idle: a repeat starts once 2 processes get this speed-up
 
 
 def machine() -> dict:
@@ -193,6 +194,16 @@ def capacity() -> float:
     return 2 * one / both
 
 
+def wait_for_capacity(wait_s: float, wanted: float = IDLE_CAPACITY) -> float:
+    """The capacity now; first waiting up to ``wait_s`` for the other users to leave 2 cores free."""
+    deadline = time.perf_counter() + wait_s
+    now = capacity()
+    while now < wanted and time.perf_counter() < deadline:
+        time.sleep(5.0)
+        now = capacity()
+    return now
+
+
 def child(urdf: str, starts: int) -> None:
     """--child: in a fresh process, the first and the second 2-worker multi-start (JSON on stdout)."""
     robot = robots.load(urdf)
@@ -205,7 +216,7 @@ def child(urdf: str, starts: int) -> None:
     print(json.dumps(out))
 
 
-def multistart(directory: Path, starts: int, repeats: int) -> dict:
+def multistart(directory: Path, starts: int, repeats: int, wait_idle_s: float = 0.0) -> dict:
     """Interleaved runs: the cubic start, the starts serially (with and without budget), on 2 workers."""
     problem = arm_problem(directory)
     urdf = str(directory / "three_link.urdf")
@@ -214,7 +225,7 @@ def multistart(directory: Path, starts: int, repeats: int) -> dict:
     }
     solve(problem, starts=2, seed=0, workers=2)  # this process's forkserver is up: "warm" from here on
     for _ in range(repeats):
-        runs["capacity"].append(capacity())
+        runs["capacity"].append(wait_for_capacity(wait_idle_s))
         for _ in range(5):  # one 0.2 s solve is at the mercy of the other users: five
             clock = time.perf_counter()
             cubic = solve(problem)
@@ -272,9 +283,9 @@ def multistart(directory: Path, starts: int, repeats: int) -> dict:
     }
 
 
-def multistart_section(report: dict, starts: int, repeats: int) -> None:
+def multistart_section(report: dict, starts: int, repeats: int, wait_idle_s: float) -> None:
     with tempfile.TemporaryDirectory() as tmp:
-        m = multistart(Path(tmp), starts, repeats)
+        m = multistart(Path(tmp), starts, repeats, wait_idle_s)
     report["multistart"] = m
     n = starts
     print(
@@ -350,6 +361,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="no ur5, 8 starts, 1 repeat, 4 batch problems")
     parser.add_argument("--repeats", type=int, default=5, help="interleaved multi-start runs (medians)")
+    parser.add_argument(
+        "--wait-idle", type=float, default=0.0, metavar="S",
+        help=f"before each multi-start repeat, wait up to S s for a capacity of {IDLE_CAPACITY}x",
+    )  # fmt: skip
     parser.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
@@ -359,7 +374,7 @@ def main() -> None:
     example1_section(report)
     if not args.quick:
         ur5_section(report)
-    multistart_section(report, 8 if args.quick else STARTS, 1 if args.quick else args.repeats)
+    multistart_section(report, 8 if args.quick else STARTS, 1 if args.quick else args.repeats, args.wait_idle)
     b = batch_overhead(4 if args.quick else 12)
     report["batch"] = b
     print(
