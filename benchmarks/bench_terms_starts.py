@@ -216,62 +216,49 @@ def child(urdf: str, starts: int) -> None:
     print(json.dumps(out))
 
 
+def timed_solve(problem: Problem, **kwargs):
+    clock = time.perf_counter()
+    res = solve(problem, **kwargs)
+    return res, time.perf_counter() - clock
+
+
 def multistart(directory: Path, starts: int, repeats: int, wait_idle_s: float = 0.0) -> dict:
-    """Interleaved runs: the cubic start, the starts serially (with and without budget), on 2 workers."""
+    """Repeats of: the cubic start (median of 5), the starts serially (with and without budget), on 2 workers.
+
+    Each repeat's ratios use that repeat's times only (the other users come and go);
+    its capacity is the lower of the ones measured just before and just after it.
+    """
     problem = arm_problem(directory)
-    urdf = str(directory / "three_link.urdf")
-    runs: dict[str, list] = {
-        k: [] for k in ("cubic", "serial", "serial_no_budget", "cold", "warm", "capacity")
-    }
+    cmd = [sys.executable, __file__, "--child", str(directory / "three_link.urdf"), str(starts)]
     solve(problem, starts=2, seed=0, workers=2)  # this process's forkserver is up: "warm" from here on
+    rows, floor = [], ms.LIMIT_FLOOR
     for _ in range(repeats):
-        runs["capacity"].append(wait_for_capacity(wait_idle_s))
-        for _ in range(5):  # one 0.2 s solve is at the mercy of the other users: five
-            clock = time.perf_counter()
-            cubic = solve(problem)
-            runs["cubic"].append(time.perf_counter() - clock)
-        clock = time.perf_counter()
-        serial = solve(problem, starts=starts, seed=0, workers=1)
-        runs["serial"].append(time.perf_counter() - clock)
-        floor, ms.LIMIT_FLOOR = ms.LIMIT_FLOOR, 0  # no budget: every start runs to its end
-        clock = time.perf_counter()
-        unbudgeted = solve(problem, starts=starts, seed=0, workers=1)
-        runs["serial_no_budget"].append(time.perf_counter() - clock)
+        before = wait_for_capacity(wait_idle_s)
+        cubic_s = float(np.median([timed_solve(problem)[1] for _ in range(5)]))
+        serial, serial_s = timed_solve(problem, starts=starts, seed=0, workers=1)
+        ms.LIMIT_FLOOR = 0  # no budget: every start runs to its end
+        unbudgeted, no_budget_s = timed_solve(problem, starts=starts, seed=0, workers=1)
         ms.LIMIT_FLOOR = floor
-        clock = time.perf_counter()
-        warm = solve(problem, starts=starts, seed=0, workers=2)
-        runs["warm"].append(time.perf_counter() - clock)
-        cmd = [sys.executable, __file__, "--child", urdf, str(starts)]
+        warm, warm_s = timed_solve(problem, starts=starts, seed=0, workers=2)
         fresh = json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
-        runs["cold"].append(fresh[0]["wall_s"])
-    med = {k: float(np.median(v)) for k, v in runs.items()}
-    best = {k: float(np.min(v)) for k, v in runs.items() if k != "capacity"}
-    best["capacity"] = float(np.max(runs["capacity"]))
+        cold_s = fresh[0]["wall_s"]
+        row = {"capacity": min(before, capacity()), "cubic_s": cubic_s, "serial_s": serial_s,
+               "serial_no_budget_s": no_budget_s, "warm_s": warm_s, "cold_s": cold_s}  # fmt: skip
+        for key in ("serial_no_budget", "serial", "cold", "warm"):
+            row[f"{key}_to_16_cubic"] = row[f"{key}_s"] / (starts * cubic_s)
+            row[f"{key}_to_serial"] = row[f"{key}_s"] / serial_s
+        rows.append(row)
+    quiet = max(rows, key=lambda r: r["capacity"])
     costs = [s.cost for s in serial.starts]
     same = costs == [s.cost for s in warm.starts] == fresh[0]["costs"] == fresh[1]["costs"]
-
-    def ratios(t: dict) -> dict:
-        return {
-            "warm_to_16_cubic": t["warm"] / (starts * t["cubic"]),
-            "warm_to_serial": t["warm"] / t["serial"],
-            "cold_to_16_cubic": t["cold"] / (starts * t["cubic"]),
-            "cold_to_serial": t["cold"] / t["serial"],
-            "serial_to_16_cubic": t["serial"] / (starts * t["cubic"]),
-            "serial_no_budget_to_16_cubic": t["serial_no_budget"] / (starts * t["cubic"]),
-            "ideal_parallel_to_serial": 1.0 / t["capacity"],
-        }
-
+    cubic = solve(problem)
     return {
         "starts": starts,
-        "repeats": repeats,
-        "runs_s": runs,
-        "median_s": med,
-        "min_s": best,
-        "ratios_of_medians": ratios(med),
-        "ratios_of_minima": ratios(best),
+        "repeats": rows,
+        "quietest_repeat": quiet,
+        "median_ratios": {k: float(np.median([r[k] for r in rows])) for k in rows[0] if "_to_" in k},
         "cubic_cost": cubic.cost,
         "cubic_iterations": cubic.nit,
-        "cubic_in_serial_run_s": serial.starts[0].solve_time_s,
         "best_cost": warm.cost,
         "message": warm.message,
         "start_rows": [s.to_dict() for s in serial.starts],
@@ -294,26 +281,24 @@ def multistart_section(report: dict, starts: int, repeats: int, wait_idle_s: flo
         f"optima {m['distinct_costs']}"
     )
     print(
-        f"   {repeats} interleaved runs [s]; {n} x cubic: the cubic start alone x {n}; serial: the {n} "
-        "starts one after the other; 'capacity': speed-up 2 processes got in a pure-Python loop"
+        f"   {n}xC: {n} x the cubic start's time (median of 5); S: the {n} starts one after the other "
+        "(budget on); cap: speed-up 2 processes got in a pure-Python loop around the repeat"
     )
-    med, best = m["median_s"], m["min_s"]
-    print(f"   {'run':34s} {'median':>7s} {f'/({n}xcubic)':>11s} {'/serial':>8s}   {'min':>6s} "
-          f"{f'/({n}xcubic)':>11s} {'/serial':>8s}")  # fmt: skip
-    lines = [
-        ("one start (the cubic)", "cubic"),
-        (f"{n} starts, serial, no budget", "serial_no_budget"),
-        (f"{n} starts, serial (budget)", "serial"),
-        (f"{n} starts, 2 workers, first call", "cold"),
-        (f"{n} starts, 2 workers", "warm"),
-    ]
-    for label, key in lines:
+    print(
+        "   cap   cubic   serial (/16xC)  no budget (/16xC /S)  2 workers (/16xC /S)  first call (/16xC /S)"
+    )
+    for r in m["repeats"]:
         cells = [
-            f"{t[key]:6.2f} {t[key] / (n * t['cubic']):11.2f} {t[key] / t['serial']:8.2f}"
-            for t in (med, best)
+            f"{r['capacity']:.2f}  {r['cubic_s']:.3f}  {r['serial_s']:5.2f} ({r['serial_to_16_cubic']:.2f})"
         ]
-        print(f"   {label:34s} {cells[0]}    {cells[1]}")
-    print(f"   capacity of 2 processes: median {med['capacity']:.2f}x, best {best['capacity']:.2f}x")
+        for key in ("serial_no_budget", "warm", "cold"):
+            cells.append(f"{r[key + '_s']:5.2f} ({r[key + '_to_16_cubic']:.2f} {r[key + '_to_serial']:.2f})")
+        print("   " + "        ".join(cells))
+    q, med = m["quietest_repeat"], m["median_ratios"]
+    print(
+        f"   2 workers, quietest repeat (cap {q['capacity']:.2f}): {q['warm_to_16_cubic']:.2f} x 16xC, "
+        f"{q['warm_to_serial']:.2f} x S; medians {med['warm_to_16_cubic']:.2f}, {med['warm_to_serial']:.2f}"
+    )
     print(
         f"   sum of the starts' solve times: {m['sum_start_solve_s']:.2f} s (no budget "
         f"{m['sum_start_solve_no_budget_s']:.2f} s, same plan: {m['same_plan_budget_or_not']}); "
