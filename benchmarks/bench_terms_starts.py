@@ -284,9 +284,8 @@ def multistart_section(report: dict, starts: int, repeats: int, wait_idle_s: flo
         f"   {n}xC: {n} x the cubic start's time (median of 5); S: the {n} starts one after the other "
         "(budget on); cap: speed-up 2 processes got in a pure-Python loop around the repeat"
     )
-    print(
-        "   cap   cubic   serial (/16xC)  no budget (/16xC /S)  2 workers (/16xC /S)  first call (/16xC /S)"
-    )
+    c = f"/{n}xC"
+    print(f"   cap   cubic   serial ({c})  no budget ({c} /S)  2 workers ({c} /S)  first call ({c} /S)")
     for r in m["repeats"]:
         cells = [
             f"{r['capacity']:.2f}  {r['cubic_s']:.3f}  {r['serial_s']:5.2f} ({r['serial_to_16_cubic']:.2f})"
@@ -296,7 +295,7 @@ def multistart_section(report: dict, starts: int, repeats: int, wait_idle_s: flo
         print("   " + "        ".join(cells))
     q, med = m["quietest_repeat"], m["median_ratios"]
     print(
-        f"   2 workers, quietest repeat (cap {q['capacity']:.2f}): {q['warm_to_16_cubic']:.2f} x 16xC, "
+        f"   2 workers, quietest repeat (cap {q['capacity']:.2f}): {q['warm_to_16_cubic']:.2f} x {n}xC, "
         f"{q['warm_to_serial']:.2f} x S; medians {med['warm_to_16_cubic']:.2f}, {med['warm_to_serial']:.2f}"
     )
     print(
