@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import os
 import queue
-import signal
 import threading
 from abc import ABC, abstractmethod
 from collections import deque
@@ -41,6 +40,7 @@ from typing import Any
 
 from planner._checks import choice, whole
 from planner.exceptions import InvalidInputError
+from planner.solvers.workers import worker_init
 
 SCHEDULER_TIMEOUT_S = 5.0
 PRELOAD = ["planner.solvers.multistart", "planner.solvers.batch"]  # what the forkserver imports once
@@ -73,11 +73,6 @@ def call(fn: Callable[[Any], Any], payload: Any) -> tuple[Any, str | None]:
             return fn(payload), None
     except Exception as exc:  # a task's failure is data, not a reason to stop the others
         return None, describe(exc)
-
-
-def _worker_init() -> None:
-    """Worker processes leave Ctrl-C to the parent, which stops them."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 class Executor(ABC):
@@ -181,7 +176,7 @@ class ProcessExecutor(Executor):
     def _pool(self, workers: int):
         from concurrent.futures import ProcessPoolExecutor
 
-        return ProcessPoolExecutor(workers, mp_context=self._context(), initializer=_worker_init)
+        return ProcessPoolExecutor(workers, mp_context=self._context(), initializer=worker_init)
 
     def _shared_pool(self):
         """The pool of this executor; with ``caller``, its processes start in the background."""

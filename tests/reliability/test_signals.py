@@ -176,3 +176,57 @@ def test_sigkilled_replay_leaves_no_meshcat_server(files, tmp_path):
         for pid in servers:  # never leave one behind, even when the test fails
             if _alive(pid):
                 os.kill(pid, signal.SIGKILL)
+
+
+KILLED_PARENT_SCRIPT = """
+import sys
+import robots
+from planner import Problem, solve
+
+if __name__ == "__main__":
+    q0, qf = [0, -1.2, 1, -1.4, -1.5, 0], [0.6, -1, 0.8, -1.2, -1.3, 0.3]
+    problem = Problem(robots.load("ur5"), q0, qf, tf=2.0)
+    print("solving", flush=True)
+    solve(problem, starts=16, workers=2)
+"""
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="finds the workers through /proc")
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
+def test_killed_library_caller_leaves_no_worker_processes(sig, tmp_path):
+    """A script using ``solve(starts=N)`` killed mid-run: its forkserver and workers end too."""
+    script = tmp_path / "plan_many.py"
+    script.write_text(KILLED_PARENT_SCRIPT)
+    proc = _start(str(script), cwd=tmp_path)
+    family: list[int] = []
+    try:
+        Lines(proc).wait_for("solving", START_TIMEOUT_S)
+        end = time.monotonic() + START_TIMEOUT_S
+        while not any(_children(p) for p in _children(proc.pid)):  # the forkserver has forked a worker
+            assert proc.poll() is None, proc.stderr.read()  # type: ignore[union-attr]
+            assert time.monotonic() < end, "no worker process started"
+            time.sleep(0.05)
+        family = _descendants(proc.pid)
+        proc.send_signal(sig)
+        proc.wait(timeout=30)
+        end = time.monotonic() + GONE_WITHIN_S
+        while any(_alive(p) for p in family) and time.monotonic() < end:
+            time.sleep(0.05)
+        assert not [p for p in family if _alive(p)], (
+            f"worker processes outlived their killed parent by {GONE_WITHIN_S} s"
+        )
+    finally:
+        _stop(proc)
+        for pid in family:  # never leave one behind, even when the test fails
+            if _alive(pid):
+                os.kill(pid, signal.SIGKILL)
+
+
+def _descendants(pid: int) -> list[int]:
+    """Every live process below ``pid``."""
+    out, todo = [], [pid]
+    while todo:
+        kids = _children(todo.pop())
+        out += kids
+        todo += kids
+    return out
