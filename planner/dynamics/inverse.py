@@ -7,6 +7,7 @@ beyond the outputs.
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -72,9 +73,17 @@ def inverse_dynamics_derivatives(
         rnea_derivatives(model, data, config[j], qd[j], qdd[j])
         tau[j], dq[j], dv[j], mass[j] = views
     # Some Pinocchio versions fill only the upper triangle of M: mirror it.
-    lower = np.tril_indices(n, -1)
-    mass[:, lower[0], lower[1]] = mass[:, lower[1], lower[0]]
+    rows, cols = _strict_lower(n)
+    mass[:, rows, cols] = mass[:, cols, rows]
     return tau, dq, dv, mass
+
+
+@lru_cache(maxsize=64)
+def _strict_lower(n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Row and column indices of the strict lower triangle of an n x n matrix (cached: read-only)."""
+    rows, cols = np.tril_indices(n, -1)
+    rows.flags.writeable = cols.flags.writeable = False
+    return rows, cols
 
 
 def simpson_weights(samples: int) -> np.ndarray:
