@@ -389,7 +389,9 @@ def machine(crocoddyl_versions: dict | None) -> dict:
 
     return {
         "commit": git("rev-parse", "HEAD"),
-        "uncommitted_changes": bool(git("status", "--porcelain", "--untracked-files=no")),
+        "uncommitted_changes": bool(
+            git("status", "--porcelain", "--untracked-files=no", "--", ".", ":!benchmarks/results")
+        ),
         "cpu": cpu,
         "cores": os.cpu_count(),
         "platform": platform.platform(),
