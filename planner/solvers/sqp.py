@@ -25,6 +25,8 @@ the unregularised optimum of that basin (E(x_w) - E(x*) <= w R(x*)).
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from planner.model.result import Status
@@ -127,11 +129,22 @@ def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
         smp = nlp.on_samples(nlp.evaluate(x, derivatives=False, grid="constraints"))
         return scale * sum(c.value(nlp, smp) for c in costs)
 
+    # The regulariser is quadratic in x at a fixed final time: its Gauss-Newton matrix is
+    # its exact, constant Hessian, an (N n x nx) product (O(n^3)) worth building once.
+    unit_curvature: list[np.ndarray] = []
+
+    def curvature(c, smp) -> np.ndarray:
+        if not (regularised and c is costs[-1]) or nlp.free_time:
+            return c.gauss_newton(nlp, smp)
+        if not unit_curvature:
+            unit_curvature.append(replace(c, weight=1.0).gauss_newton(nlp, smp))
+        return c.weight * unit_curvature[0]  # = c.gauss_newton(nlp, smp), bit for bit
+
     def derivatives(x: np.ndarray):
         smp = nlp.on_samples(nlp.evaluate(x, grid="constraints"))
         f = scale * sum(c.value(nlp, smp) for c in costs)
         grad = scale * sum(c.gradient(nlp, smp) for c in costs)
-        return f, grad, scale * sum(c.gauss_newton(nlp, smp) for c in costs)
+        return f, grad, scale * sum(curvature(c, smp) for c in costs)
 
     eq = None
     efun, ejac = stacked_equalities(rnd.equalities, nlp, x)
