@@ -271,9 +271,15 @@ class NLP:
         tau, a_q, a_v, mass = inverse_dynamics_derivatives(robot, self.data, *values[:3])
         # dtau/dx of joint l's variable k is column l of each partial times D[k]: outer
         # products, not the (n x n) @ (n x n nz) products of the block-sparse Jacobians.
-        blocks = a_q[..., None] * D[0][:, None, None, :]
-        blocks += a_v[..., None] * D[1][:, None, None, :]
-        blocks += mass[..., None] * D[2][:, None, None, :]
+        # One free variable k at a time: each product then runs over whole (n x n)
+        # partials (a broadcast whose inner loop is nz long is 2.4x slower at n = 32).
+        blocks = np.empty((N, n, n, self.nz))
+        part = np.empty((N, n, n))
+        for k in range(self.nz):
+            out = blocks[..., k]
+            np.multiply(a_q, D[0][:, k, None, None], out=out)
+            out += np.multiply(a_v, D[1][:, k, None, None], out=part)
+            out += np.multiply(mass, D[2][:, k, None, None], out=part)
         dtau = blocks.reshape(N, n, n * self.nz)
         if self.free_time:
             last = a_q @ dT[0][:, :, None] + a_v @ dT[1][:, :, None] + mass @ dT[2][:, :, None]
