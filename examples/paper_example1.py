@@ -1,6 +1,6 @@
 """Reproduce the paper's Example 1 (two-link arm, control effort) and compare with its figures.
 
-Run: python examples/paper_example1.py [--method slsqp|trust-constr|nelder-mead]
+Run: python examples/paper_example1.py [--method sqp|slsqp|trust-constr|nelder-mead] (default: sqp)
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ def cubic_cost(problem) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--method", default="slsqp", choices=METHODS)
+    parser.add_argument("--method", default=METHODS[0], choices=METHODS)
     args = parser.parse_args()
     robot = robots.load("two-link")
     print("Example 1: two-link arm, q (0, 30) deg -> (120, 60) deg, K = 2, J = int(T1^2 + T2^2) dt")
