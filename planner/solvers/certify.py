@@ -123,7 +123,10 @@ def refined(
         res = backend(Round(nlp, objective, constraints, ctx.equalities, active, ctx), x, ctx.options)
         nit, nfev = nit + res.nit, nfev + res.nfev
         x = np.asarray(res.x, dtype=float)
-        if res.status != Status.SUCCESS:
+        # An iteration limit ends a round, not the exchange: its point (feasible on the
+        # samples, the best the round found) still gets the dense check and, if that
+        # fails, the next round (maxiter is per round). Any other failure ends here.
+        if res.status not in (Status.SUCCESS, Status.MAX_ITERATIONS):
             break
         dense = check_samples(nlp, x, constraints)
         if round_ == ctx.options.refine or all(c.worst(dense) >= -c.tolerance for c in constraints):

@@ -172,3 +172,16 @@ def test_planar_chains_converge_to_a_stationary_point(n):
     grad = sum(c.gradient(nlp, smp) for c in costs)
     hess = sum(c.gauss_newton(nlp, smp) for c in costs) + reg.gauss_newton(nlp, smp)
     assert float(grad @ np.linalg.solve(hess, grad)) <= 2 * SHARE_MAX * res.cost
+
+
+def test_an_iteration_limit_ends_a_round_not_the_exchange(ur5_problem, ur5_result):
+    """maxiter is per certification round: a round stopped by it is still checked and refined.
+
+    With 8 iterations the first round ends at a point that is feasible on the samples but
+    not between them; that point used to be dropped for the cubic guess (cost 3006.99,
+    status failed). Now the next round resumes from it and converges to the default plan.
+    """
+    res = solve(ur5_problem, maxiter=8)
+    assert res.status == "success", res.message
+    assert res.cost == pytest.approx(ur5_result.cost, rel=1e-6)
+    assert res.cost < 0.5 * res.initial_cost
