@@ -123,9 +123,9 @@ def refined(
         res = backend(Round(nlp, objective, constraints, ctx.equalities, active, ctx), x, ctx.options)
         nit, nfev = nit + res.nit, nfev + res.nfev
         x = np.asarray(res.x, dtype=float)
-        # An iteration limit ends a round, not the exchange: its point (feasible on the
-        # samples, the best the round found) still gets the dense check and, if that
-        # fails, the next round (maxiter is per round). Any other failure ends here.
+        # An iteration limit ends a round, not the exchange: its point (for sqp the best
+        # sample-feasible iterate, if it found one) still gets the dense check and, if
+        # that fails, the next round (maxiter is per round). Any other failure ends here.
         if res.status not in (Status.SUCCESS, Status.MAX_ITERATIONS):
             break
         dense = check_samples(nlp, x, constraints)
@@ -134,7 +134,7 @@ def refined(
         # A column violated once keeps all its rows from now on: a degenerate cost (wrists
         # with no inertia) would otherwise carry the motion past rows screened out anew.
         # If the round violated a column the solver never saw, its end point may be far
-        # off (wild wrists) and a bad start for SLSQP: the next round starts where this
+        # off (wild wrists) and a bad start for the back-end: the next round starts where this
         # one did, with that column in (the round's end point is not returned then:
         # when rounds run out, ``res.x`` may still be the discarded one, and the dense
         # check reports it).

@@ -40,7 +40,8 @@ def preconditioner(nlp: NLP, smp: Samples, weights: np.ndarray, scale: float) ->
     The effort is a sum of squared torques, so near x0 its Hessian is about
     2 T sum_j w_j dtau_j^T W dtau_j. Whitening by its Cholesky factor makes the
     solver's initial identity Hessian right there, which cuts SLSQP's iterations
-    several-fold. The final time is scaled on its own so its bounds stay bounds.
+    several-fold; the sqp feasibility search uses it as its metric. The final time is
+    scaled on its own so its bounds stay bounds.
     """
     T, nx, nz = smp.duration, nlp.nx, nlp.n * nlp.nz
     root = np.sqrt(nlp.weights)[:, None, None] * smp.dtau * np.sqrt(weights)[None, :, None]
@@ -77,8 +78,8 @@ def stacked_equalities(equalities: list, nlp: NLP, x_ref: np.ndarray | None = No
     """Residuals r(x) = 0 of every equality constraint (on the events grid), and their Jacobian.
 
     With ``x_ref``, rows that are met there and that no variable moves (zero Jacobian
-    row: the z of a planar arm's tip) are left out, since SLSQP fails on a
-    rank-deficient equality set; the final check still reads every row.
+    row: the z of a planar arm's tip) are left out, since SLSQP (and any QP's
+    equality block) fails on a rank-deficient equality set; the final check still reads every row.
     """
     keep = None
     if equalities and x_ref is not None:

@@ -12,8 +12,8 @@ The objective includes a tiny regulariser (:func:`regulariser`): the integral of
 the squared accelerations, weighted to REGULARISER of the cost's mean curvature at
 the initial guess. It keeps the Gauss-Newton matrix positive definite on joints with
 almost no inertia (wrists), whose motion effort alone leaves undetermined, so no
-``accel_weight`` is needed; it changes a plan's cost by about that share, and is
-never part of the reported cost.
+``accel_weight`` is needed; its share of the cost at the end is held below SHARE_MAX
+(see the next paragraph), and it is never part of the reported cost.
 
 Matching curvatures is no bound on the regulariser's share at the optimum: a long
 chain's least-effort motion accelerates its light distal joints hard (8 unit links:
@@ -59,8 +59,8 @@ def regulariser(nlp: NLP, smp: Samples, costs: list) -> Acceleration:
 
     The weight matches the traces of the two Gauss-Newton matrices (the cost's and the
     unweighted acceleration integral's) at the initial guess: the regulariser adds about
-    REGULARISER of the cost's mean curvature in every direction, so it changes a plan's
-    cost by about that share, while directions the cost leaves flat (wrists) become
+    REGULARISER of the cost's mean curvature in every direction (its share of the cost is
+    bounded afterwards by :func:`lighter`), while directions the cost leaves flat (wrists) become
     well posed. (Scaling by the guess's cost instead over-weights it wherever the
     optimum accelerates far more than the cubic guess does, e.g. long chains.)
     """

@@ -87,7 +87,7 @@ class SQPOptions:
     stop_feasible: end "success" at the first feasible iterate (phase 1 wants any such point).
     """
 
-    maxiter: int = 200
+    maxiter: int = 500
     tol: float = 1e-10
     feas_tol: float = 1e-9
     deadline: float | None = None
