@@ -42,6 +42,7 @@ from planner.solvers.auto_terms import DEFAULT_MAX_TERMS, DEFAULT_TERMS_TOL
 from planner.solvers.certify import Backend, refined, violations
 from planner.solvers.feasibility import diagnose, least_violation, unmet_equalities
 from planner.solvers.outcome import Options, Outcome, SolveContext
+from planner.solvers.workers import one_blas_thread
 
 BACKENDS: dict[str, Backend] = {
     "sqp": sqp.run,
@@ -123,7 +124,7 @@ def solve(
             workers=workers, client=client, x0=x0, method=method, maxiter=maxiter, tol=tol, refine=refine,
             resample=resample, **limit,
         )  # fmt: skip
-    with _blas_controller().limit(limits=1, user_api="blas"):
+    with one_blas_thread():
         return _solve(problem, options, x0, start)
 
 
@@ -160,18 +161,6 @@ def _searched(start: float, callback, time_limit, starts: int, client: Any) -> t
             "other processes); use one start, or no callback"
         )
     return solve, ({} if time_limit is None else {"time_limit": time_limit})  # each start gets the limit
-
-
-_CONTROLLER: list = []
-
-
-def _blas_controller():
-    """threadpoolctl's controller of the BLAS libraries loaded (made once: inspecting them costs ms)."""
-    if not _CONTROLLER:
-        from threadpoolctl import ThreadpoolController
-
-        _CONTROLLER.append(ThreadpoolController())
-    return _CONTROLLER[0]
 
 
 def _solve(problem: Problem, options: Options, x0, start: float) -> Result:

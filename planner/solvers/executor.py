@@ -40,7 +40,7 @@ from typing import Any
 
 from planner._checks import choice, whole
 from planner.exceptions import InvalidInputError
-from planner.solvers.workers import worker_init
+from planner.solvers.workers import one_blas_thread, worker_init
 
 SCHEDULER_TIMEOUT_S = 5.0
 PRELOAD = ["planner.solvers.multistart", "planner.solvers.batch"]  # what the forkserver imports once
@@ -69,7 +69,7 @@ def describe(exc: BaseException) -> str:
 def call(fn: Callable[[Any], Any], payload: Any) -> tuple[Any, str | None]:
     """``fn(payload)`` with one BLAS thread, here or in a worker: (value, None) or (None, message)."""
     try:
-        with _blas_limit():
+        with one_blas_thread():
             return fn(payload), None
     except Exception as exc:  # a task's failure is data, not a reason to stop the others
         return None, describe(exc)
@@ -114,25 +114,6 @@ class InProcessExecutor(Executor):
     def completed(self, fn: Callable[[Any], Any], payloads: Sequence[Any]) -> Iterator[Outcome]:
         for index, payload in enumerate(payloads):
             yield Outcome(index, *call(fn, payload))
-
-
-_CONTROLLER: list = []
-
-
-def _blas_limit():
-    """A context of one BLAS thread (threadpoolctl's controller made once: inspecting costs ms)."""
-    if not _CONTROLLER:
-        try:
-            from threadpoolctl import ThreadpoolController
-        except ImportError:  # optional: the result is the same, only slower on many cores
-            _CONTROLLER.append(None)
-        else:
-            _CONTROLLER.append(ThreadpoolController())
-    if _CONTROLLER[0] is None:
-        import contextlib
-
-        return contextlib.nullcontext()
-    return _CONTROLLER[0].limit(limits=1, user_api="blas")
 
 
 def _noop() -> None:

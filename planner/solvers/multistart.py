@@ -46,7 +46,7 @@ SHRINK_STEPS = 12  # halvings tried before a start falls back to the cubic guess
 GRID_POINTS = 201  # where a perturbed start's kinematic limits are checked
 BUDGET_FACTOR = 2  # a perturbed start gets this many times the cubic start's iterations ...
 MIN_BUDGET = 20  # ... and at least this many
-LIMIT_FLOOR = 200  # the smallest back-end default maxiter (sqp): a budget never raises a limit
+LIMIT_FLOOR = 500  # default maxiter of sqp, slsqp, trust-constr (Nelder-Mead: more): never raise a limit
 
 
 def check_starts(starts: object) -> int:

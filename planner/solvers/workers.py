@@ -7,6 +7,19 @@ import os
 import signal
 import threading
 
+_CONTROLLER: list = []
+
+
+def one_blas_thread():
+    """A context of one BLAS thread: small dense NLPs only lose to BLAS threads, and results
+    stay bit-for-bit whatever OPENBLAS_NUM_THREADS says (threadpoolctl's controller is made
+    once: inspecting the loaded libraries costs milliseconds)."""
+    if not _CONTROLLER:
+        from threadpoolctl import ThreadpoolController
+
+        _CONTROLLER.append(ThreadpoolController())
+    return _CONTROLLER[0].limit(limits=1, user_api="blas")
+
 
 def worker_init() -> None:
     """Worker processes leave Ctrl-C to the parent, which stops them, and end when it ends.
