@@ -116,6 +116,16 @@ class PathConstraint:
         m = self.margin_matrix(smp)
         return float(m.min()) if m.size else np.inf
 
+    def worst_instants(self, smp: Samples) -> np.ndarray:
+        """Normalised times (sorted, unique) of the local worst violations beyond ``tolerance``."""
+        m = self.margin_matrix(smp)
+        if m.size == 0:
+            return np.empty(0)
+        pad = np.full((1, m.shape[1]), np.inf)
+        padded = np.vstack([pad, m, pad])
+        local_min = (m <= padded[:-2]) & (m <= padded[2:]) & (m < -self.tolerance)
+        return np.unique(smp.s[np.nonzero(local_min)[0]])
+
     def violation_points(self, smp: Samples, window: float = 0.0) -> np.ndarray:
         """Normalised times around the local worst violations beyond ``tolerance``.
 
@@ -123,13 +133,7 @@ class PathConstraint:
         violation becomes a constraint point (an exchange method for the
         semi-infinite constraint), so the next solve certifies that stretch.
         """
-        m = self.margin_matrix(smp)
-        if m.size == 0:
-            return np.empty(0)
-        pad = np.full((1, m.shape[1]), np.inf)
-        padded = np.vstack([pad, m, pad])
-        local_min = (m <= padded[:-2]) & (m <= padded[2:]) & (m < -self.tolerance)
-        worst = np.unique(smp.s[np.nonzero(local_min)[0]])
+        worst = self.worst_instants(smp)
         if worst.size == 0:
             return worst
         near = np.abs(smp.s[:, None] - worst[None, :]).min(axis=1) <= window + 1e-12

@@ -286,6 +286,21 @@ class NLP:
             dtau = np.concatenate([dtau, last], axis=2)
         return Samples(s, t, T, *values, tau, *jacs, dtau)
 
+    def free_variable_basis(self, order: int, T: float) -> np.ndarray:
+        """d^order q_i / dt^order (N, nz) on the sample grid per free variable of joint i, at duration T."""
+        bases = self._bases.get("samples")
+        if bases is None:
+            bases = [basis_matrices(self.grid, self.fourier_terms, m) for m in range(MAX_ORDER + 1)]
+            self._bases["samples"] = bases
+        return bases[order] @ self._selection(T) / T**order
+
+    def _selection(self, T: float) -> np.ndarray:
+        """E (6 + 2K, nz): one joint's free variables z_i to its coefficient column y_i."""
+        E = np.zeros((6 + 2 * self.fourier_terms, self.nz))
+        E[self._z_rows, np.arange(self.nz)] = 1.0
+        E[self._accel_rows, np.arange(len(self._accel_rows))] = T**2
+        return E
+
     def _free_maps(self, grid: str, bases: list[np.ndarray], T: float) -> list[np.ndarray]:
         """bases[m] @ E / T^m per order: E maps one joint's free variables z_i to its column y_i.
 
@@ -294,9 +309,7 @@ class NLP:
         key = ("maps", grid)
         if not self.free_time and key in self._constant:
             return self._constant[key]
-        E = np.zeros((6 + 2 * self.fourier_terms, self.nz))
-        E[self._z_rows, np.arange(self.nz)] = 1.0
-        E[self._accel_rows, np.arange(len(self._accel_rows))] = T**2
+        E = self._selection(T)
         out = [bases[m] @ E / T**m for m in range(MAX_ORDER + 1)]
         if not self.free_time:
             self._constant[key] = out

@@ -8,6 +8,12 @@ working set screens rows exactly, so ``refined`` hands it all of them); the
 equalities likewise. Few variables (12-200), thousands of cheap rows: each QP
 subproblem is small and dense.
 
+The core works in whitened coordinates u, x = W u (:mod:`planner.nlp.coordinates`):
+the paper's basis is nearly redundant at K >= 3 and, in the raw coefficients, the
+Gauss-Newton matrix loses directions to rounding (Example 1 at K = 4..8: 15-35
+iterations; whitened: 9 each). The Jacobians are moved to u before any product is
+formed, and x goes back to the raw coefficients on return.
+
 The objective includes a tiny regulariser (:func:`regulariser`): the integral of
 the squared accelerations, weighted to REGULARISER of the cost's mean curvature at
 the initial guess. It keeps the Gauss-Newton matrix positive definite on joints with
@@ -30,6 +36,7 @@ from dataclasses import replace
 import numpy as np
 
 from planner.model.result import Status
+from planner.nlp.coordinates import Whitening
 from planner.nlp.costs import Acceleration
 from planner.nlp.program import NLP, Samples
 from planner.solvers.common import needs_dynamics, stacked_equalities
@@ -122,11 +129,12 @@ def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
     if regularised:
         costs.append(ctx.regulariser)
     scale = objective.scale
+    W = Whitening.of(nlp)  # the core works in u, x = W u (planner.nlp.coordinates)
 
     # One evaluation on the "constraints" grid (the samples and the points added) serves
     # the cost and the rows; the rows' own evaluate() then hits its cache.
-    def value(x: np.ndarray) -> float:
-        smp = nlp.on_samples(nlp.evaluate(x, derivatives=False, grid="constraints"))
+    def value(u: np.ndarray) -> float:
+        smp = nlp.on_samples(nlp.evaluate(W.x(u), derivatives=False, grid="constraints"))
         return scale * sum(c.value(nlp, smp) for c in costs)
 
     # The regulariser is quadratic in x at a fixed final time: its Gauss-Newton matrix is
@@ -140,8 +148,8 @@ def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
             unit_curvature.append(replace(c, weight=1.0).gauss_newton(nlp, smp))
         return c.weight * unit_curvature[0]  # = c.gauss_newton(nlp, smp), bit for bit
 
-    def derivatives(x: np.ndarray):
-        smp = nlp.on_samples(nlp.evaluate(x, grid="constraints"))
+    def derivatives(u: np.ndarray):
+        smp = W.samples(nlp.on_samples(nlp.evaluate(W.x(u), grid="constraints")))
         f = scale * sum(c.value(nlp, smp) for c in costs)
         grad = scale * sum(c.gradient(nlp, smp) for c in costs)
         return f, grad, scale * sum(curvature(c, smp) for c in costs)
@@ -150,20 +158,29 @@ def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
     efun, ejac = stacked_equalities(rnd.equalities, nlp, x)
     if efun is not None:
 
-        def eq(x: np.ndarray, jac: bool):
-            return efun(x), (ejac(x) if jac else None)
+        def eq(u: np.ndarray, jac: bool):
+            x = W.x(u)
+            return efun(x), (W.columns(ejac(x)) if jac else None)
 
-    def notify(it, x, f, theta, step):
+    raw_rows = scaled_rows(nlp, rnd.constraints)
+    ineq = None
+    if raw_rows is not None:
+
+        def ineq(u: np.ndarray, jac: bool):
+            g, J = raw_rows(W.x(u), jac)
+            return g, (None if J is None else W.columns(J))
+
+    def notify(it, u, f, theta, step):
         if ctx is None:
             return
         ctx.iterations += 1
         if options.callback is not None:
-            cost = objective.value(nlp.evaluate(x, derivatives=False))
+            cost = objective.value(nlp.evaluate(W.x(u), derivatives=False))
             options.callback(ctx.iterations, float(cost), float(theta), float(step))
 
     bounds = nlp.bounds()
     problem = SQPProblem(
-        nlp.nx, value, derivatives, scaled_rows(nlp, rnd.constraints), eq,
+        nlp.nx, value, derivatives, ineq, eq,
         np.array([-np.inf if b[0] is None else b[0] for b in bounds]),
         np.array([np.inf if b[1] is None else b[1] for b in bounds]),
     )  # fmt: skip
@@ -173,12 +190,12 @@ def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
         deadline=None if ctx is None else ctx.deadline, callback=notify,
         state=None if ctx is None else ctx.warm,
     )  # fmt: skip
-    out = minimize_sqp(problem, x, settings)
+    out = minimize_sqp(problem, W.u(x), settings)
     nit, nfev = out.nit, out.nfev
     for _ in range(REWEIGHTS if regularised else 0):
         if out.status != "success":
             break
-        smp = nlp.evaluate(out.x, derivatives=False)
+        smp = nlp.evaluate(W.x(out.x), derivatives=False)
         effort = sum(c.value(nlp, smp) for c in objective.costs)
         share = ctx.regulariser.value(nlp, smp) / effort if effort > 0 else 0.0
         if share <= SHARE_MAX:
@@ -189,4 +206,4 @@ def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
         nit, nfev = nit + out.nit, nfev + out.nfev
     if ctx is not None:  # the next round (more points) starts with this one's model and penalty
         ctx.warm = out.state
-    return Outcome(np.asarray(out.x, dtype=float), status_of(out.status), out.message, nit, nfev)
+    return Outcome(W.x(out.x), status_of(out.status), out.message, nit, nfev)

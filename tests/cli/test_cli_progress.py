@@ -1,6 +1,7 @@
 """plan --verbose / progress line / --time-limit / --warm-start: real solves, messages asserted."""
 
 import io
+import itertools
 import json
 
 import numpy as np
@@ -48,7 +49,10 @@ def test_verbose_prints_one_numbered_line_per_iteration(capsys):
     rows = _iteration_rows(err)
     assert [int(r[0]) for r in rows] == list(range(1, doc["iterations"] + 1))
     costs = [float(r[1]) for r in rows]
-    assert costs == sorted(costs, reverse=True)  # sqp's merit descent, no constraints: J decreases
+    # sqp's merit (J plus its tiny regulariser) descends with no constraints: J itself may rise
+    # by what the regulariser gives back, ~1e-6 of J here (2e-10 seen).
+    assert all(b <= a * (1.0 + 1e-6) for a, b in itertools.pairwise(costs))
+    assert costs[-1] < 0.5 * costs[0]
     # the last iterate's cost on the 101 samples; the reported one is the dense-grid integral
     assert costs[-1] == pytest.approx(doc["cost"], rel=1e-3)
     assert all(float(r[2]) == 0.0 for r in rows)  # unconstrained: nothing to violate

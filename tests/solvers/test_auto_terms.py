@@ -60,7 +60,11 @@ def test_one_more_term_keeps_the_trajectory_and_frees_every_coefficient(auto101)
     again = solve(problem, x0=x)
     # Re-optimising all coefficients from there moves the earlier ones too (they are not frozen).
     assert np.abs(again.trajectory.a[:, :-1] - auto101.trajectory.a).max() > 1e-6
-    assert again.cost <= auto101.cost + 1e-9
+    # The solver's objective (the cost on the samples) does not rise; the reported cost (dense
+    # grid) stays within the sample quadrature's own error at that plan.
+    assert again.extra["cost_on_samples"] <= auto101.extra["cost_on_samples"] + 1e-9
+    quadrature = abs(auto101.cost - auto101.extra["cost_on_samples"])
+    assert again.cost <= auto101.cost + 2.0 * quadrature
 
 
 def test_constraints_are_certified_at_every_terms_count():

@@ -51,14 +51,19 @@ def test_example1_reaches_slsqps_kkt_point():
 
 @pytest.mark.parametrize("terms", [4, 5, 8])
 def test_example1_flat_valleys_converge(terms):
-    # At these K the Gauss-Newton matrix is singular to rounding and the eigenvalue floor
-    # of the secant model made every step too short: 155 iterations at K = 4, the limit
-    # (500) at K = 5 and 8. The extrapolated step takes 15, 15 and 35 (see sqp_core).
+    # At these K the paper's basis is nearly redundant (cos and sin on half a period): the
+    # sampled acceleration basis has singular values down to 1e-12 of the largest, and in
+    # the raw coefficients sqp needed 15, 15 and 35 iterations (155, 500, 500 before the
+    # step extension). In whitened coordinates (planner.nlp.coordinates): 9 each.
     problem = example1("unconstrained", terms=terms, samples=8 * (terms + 1) + 1)
     result = solve(problem)
-    assert result.success and result.nit <= 60
-    # The dense-grid cost: below slsqp's at K = 5 (96.9278) and K = 3's (97.1619).
-    assert result.cost <= {4: 96.979, 5: 96.927, 8: 96.909}[terms]
+    assert result.success and result.nit <= 15
+    # The solver's objective (the cost on the samples) at or below slsqp's (96.97605,
+    # 96.87872, 96.89170 in 84-99 iterations); the dense-grid cost within 0.1 % of the
+    # continuous optimum 96.90 at K = 5, 8 (at the fewest samples that resolve K the
+    # sampled optimum sits up to 0.07 % below its dense value: 96.868 vs 96.934 at K = 8).
+    assert result.extra["cost_on_samples"] <= {4: 96.97606, 5: 96.87873, 8: 96.89171}[terms]
+    assert result.cost <= {4: 96.979, 5: 96.90 * 1.001, 8: 96.90 * 1.001}[terms]
 
 
 def test_ur5_readme_problem_matches_slsqps_cost(ur5_result):
@@ -185,3 +190,17 @@ def test_an_iteration_limit_ends_a_round_not_the_exchange(ur5_problem, ur5_resul
     assert res.status == "success", res.message
     assert res.cost == pytest.approx(ur5_result.cost, rel=1e-6)
     assert res.cost < 0.5 * res.initial_cost
+
+
+def test_violations_between_points_halve_the_spacing_around_them():
+    from planner.solvers.certify import bisected
+
+    points = np.linspace(0.0, 1.0, 11)  # spacing 0.1
+    worst = np.array([0.43])
+    mids = bisected(points, worst, window=0.15, finest=0.01)
+    # The intervals whose midpoints lie within 0.15 of 0.43: [0.3, 0.4], [0.4, 0.5], [0.5, 0.6].
+    np.testing.assert_allclose(mids, [0.35, 0.45, 0.55])
+    # Halving stops at the finest spacing: intervals of 2 x finest or less are left alone.
+    fine = np.union1d(points, [0.42, 0.44])
+    np.testing.assert_allclose(bisected(fine, worst, 0.15, 0.011), [0.35, 0.47, 0.55])
+    assert bisected(points, np.empty(0), 0.15, 0.01).size == 0
