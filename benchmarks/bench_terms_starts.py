@@ -116,30 +116,65 @@ def print_table(label: str, rows: list[dict]) -> None:
         print(f"   {'':{len(label)}}   {cells}")
 
 
-def example1_section(report: dict) -> None:
+def example1_section(report: dict, repeats: int) -> None:
+    """terms="auto" at 101 and 201 samples against the collocation (build + solve), interleaved.
+
+    One warm-up of each (imports, first allocations), then ``repeats`` rounds of: the
+    collocation built and solved from the cubic, our search at 101 samples, at 201 samples.
+    Medians, and the median of each round's ratio (the machine is shared).
+    """
     print(f"1. Example 1, terms=auto (true optimum {TRUE_OPTIMUM})")
     cubic = Trajectory.cubic(
         0.0, 1.0, np.deg2rad([0.0, 30.0]), np.deg2rad([120.0, 60.0]), np.zeros(2), np.zeros(2), 0
     )
-    col = collocation(example1("unconstrained"), cubic)
-    report["example1_casadi_collocation"] = col
-    for samples in (101, 201):
-        r = auto_row(solve(example1("unconstrained", samples=samples), terms="auto"))
+    problems = {samples: example1("unconstrained", samples=samples) for samples in (101, 201)}
+    col = collocation(example1("unconstrained"), cubic)  # warm-up
+    for problem in problems.values():
+        solve(problem, terms="auto")  # warm-up
+    cols, ours = [], {samples: [] for samples in problems}
+    rows = {}
+    for _ in range(repeats):
+        col = collocation(example1("unconstrained"), cubic)
+        if col:
+            cols.append(col)
+        for samples, problem in problems.items():
+            res, wall_s = timed_solve(problem, terms="auto")
+            ours[samples].append(wall_s)
+            rows[samples] = res
+    if cols:
+        col = dict(cols[-1])
+        col["time_s"] = float(np.median([c["time_s"] for c in cols]))
+        col["times_s"] = [c["time_s"] for c in cols]
+        report["example1_casadi_collocation"] = col
+    for samples, res in rows.items():
+        r = auto_row(res)
+        r["wall_s"] = float(np.median(ours[samples]))
+        r["wall_times_s"] = ours[samples]
         r["gap_to_96_90"] = r["cost"] / TRUE_OPTIMUM - 1.0
-        r["time_over_collocation"] = r["time_s"] / col["time_s"] if col else None
+        if cols:
+            r["time_over_collocation"] = r["wall_s"] / col["time_s"]
+            r["median_round_ratio"] = float(
+                np.median([o / c["time_s"] for o, c in zip(ours[samples], cols, strict=True)])
+            )
         report[f"example1_auto_{samples}"] = r
         print_table(f"{samples} samples", r["cost_by_terms"])
         print(
             f"   -> K = {r['terms']}, J = {r['cost']:.4f} ({100 * r['gap_to_96_90']:+.3f} % from 96.90), "
-            f"{r['iterations']} iterations, {r['time_s']:.2f} s"
-            + (f" = {r['time_over_collocation']:.1f} x the collocation's" if col else "")
+            f"{r['iterations']} iterations, {r['wall_s']:.3f} s (median of {repeats})"
+            + (
+                f" = {r['time_over_collocation']:.2f} x the collocation's (median round ratio "
+                f"{r['median_round_ratio']:.2f})"
+                if cols
+                else ""
+            )
         )
-    if col:
+    if cols:
         print(
             f"   CasADi+IPOPT Hermite-Simpson, {col['intervals']} intervals, from the cubic: "
             f"J {col['cost']:.4f} "
-            f"({col['status']}, {col['iterations']} iterations), build {col['build_time_s']:.2f} s + "
-            f"solve {col['solve_time_s']:.2f} s = {col['time_s']:.2f} s"
+            f"({col['status']}, {col['iterations']} iterations), build + solve {col['time_s']:.3f} s "
+            f"(median of {len(cols)}; last: build {col['build_time_s']:.3f} s "
+            f"+ solve {col['solve_time_s']:.3f} s)"
         )
 
 
@@ -344,7 +379,9 @@ def batch_overhead(count: int) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="no ur5, 8 starts, 1 repeat, 4 batch problems")
-    parser.add_argument("--repeats", type=int, default=5, help="interleaved multi-start runs (medians)")
+    parser.add_argument(
+        "--repeats", type=int, default=5, help="interleaved Example 1 and multi-start runs (medians)"
+    )
     parser.add_argument(
         "--wait-idle", type=float, default=0.0, metavar="S",
         help=f"before each multi-start repeat, wait up to S s for a capacity of {IDLE_CAPACITY}x",
@@ -355,7 +392,7 @@ def main() -> None:
         child(args.child[0], int(args.child[1]))
         return
     report: dict = {"machine": machine()}
-    example1_section(report)
+    example1_section(report, 1 if args.quick else args.repeats)
     if not args.quick:
         ur5_section(report)
     multistart_section(report, 8 if args.quick else STARTS, 1 if args.quick else args.repeats, args.wait_idle)

@@ -259,9 +259,10 @@ def minimize_sqp(problem: SQPProblem, x0: np.ndarray, options: SQPOptions | None
         full_step = alpha == 1.0 and np.array_equal(accepted.x, np.clip(p.x + d, lo, hi))
         if full_step and ratio > RATIO_X and secant and float(d @ (B - p.H - S) @ d) > 0.5 * dHd:
             # Far more decrease than predicted, and most of the model's curvature along d is
-            # the eigenvalue floor of _positive_model, not H or S (Example 1's near-null,
-            # nearly linear valleys, K >= 4): the steps are too short. Try the minimiser of
-            # the quadratic through phi(0), its predicted slope and phi(1) (1-D interpolation,
+            # the eigenvalue floor of _positive_model, not H or S (near-null, nearly linear
+            # valleys: Example 1 at K >= 4 in raw coefficients; sqp.run's whitened coordinates
+            # remove those, callers in other coordinates may not): the steps are too short.
+            # Try the minimiser of the quadratic through phi(0), its predicted slope and phi(1) (1-D interpolation,
             # at most EXTRA_MAX full steps); keep it only if it lowers phi further.
             linear, got = pred + 0.5 * dHd, phi - (accepted.f + rho * accepted.theta)
             curv = 2.0 * (linear - got)  # the merit's curvature along d, measured
