@@ -46,6 +46,7 @@ class Robot:
     _idx_q: np.ndarray = field(init=False, repr=False)
     _continuous: np.ndarray = field(init=False, repr=False)
     _reordered: bool = field(init=False, repr=False)
+    _gather: tuple = field(init=False, repr=False)  # integer indices of configuration(), built once
 
     def __post_init__(self) -> None:
         model = self.model
@@ -73,6 +74,8 @@ class Robot:
         set_(self, "_idx_q", np.array(idx_q, dtype=int))
         set_(self, "_continuous", np.array(continuous, dtype=bool))
         set_(self, "_reordered", bool(np.any(np.diff(idx_q) < 0)))
+        plain, cont = np.flatnonzero(~self._continuous), np.flatnonzero(self._continuous)
+        set_(self, "_gather", (plain, self._idx_q[plain], cont, self._idx_q[cont]))
         set_(self, "lower", np.array(lower))
         set_(self, "upper", np.array(upper))
         set_(self, "velocity_limit", np.array(vel))
@@ -89,11 +92,11 @@ class Robot:
         if not self._continuous.any():
             return q[:, np.argsort(self._idx_q)] if self._reordered else q.copy()
         out = np.empty((q.shape[0], self.model.nq))
-        plain, cont = ~self._continuous, self._continuous
-        out[:, self._idx_q[plain]] = q[:, plain]
+        plain, at_plain, cont, at_cont = self._gather
+        out[:, at_plain] = q[:, plain]
         angles = q[:, cont]
-        out[:, self._idx_q[cont]] = np.cos(angles)
-        out[:, self._idx_q[cont] + 1] = np.sin(angles)
+        out[:, at_cont] = np.cos(angles)
+        out[:, at_cont + 1] = np.sin(angles)
         return out
 
     def angles(self, configuration: np.ndarray) -> np.ndarray:

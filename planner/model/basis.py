@@ -57,12 +57,22 @@ def _monomial_derivatives(s: np.ndarray, order: int) -> np.ndarray:
     return factors[None, :] * s[:, None] ** powers[None, :]
 
 
-def fourier_derivatives(s: np.ndarray, fourier_terms: int, order: int) -> np.ndarray:
-    """d^order/ds^order of [cos(k pi s)]_k and [sin(k pi s)]_k, shape (N, 2K)."""
+def fourier_derivatives(s: np.ndarray, fourier_terms: int, order: int, trig=None) -> np.ndarray:
+    """d^order/ds^order of [cos(k pi s)]_k and [sin(k pi s)]_k, shape (N, 2K).
+
+    Each derivative is +-cos or +-sin of k pi s (a quarter-period phase shift, applied
+    exactly); ``trig`` = (cos, sin) of the (N, K) phases, when the caller has them.
+    """
     w = np.pi * np.arange(1, fourier_terms + 1)
-    phase = np.outer(s, w) + order * np.pi / 2  # derivative of cos/sin shifts phase
+    c, sn = _trig(s, w) if trig is None else trig
     scale = w**order
-    return np.hstack([np.cos(phase) * scale, np.sin(phase) * scale])
+    cos_part, sin_part = [(c, sn), (-sn, c), (-c, -sn), (sn, -c)][order % 4]
+    return np.hstack([cos_part * scale, sin_part * scale])
+
+
+def _trig(s: np.ndarray, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    phase = np.outer(s, w)
+    return np.cos(phase), np.sin(phase)
 
 
 @lru_cache(maxsize=64)
@@ -85,11 +95,23 @@ def basis_matrices(s: np.ndarray, fourier_terms: int, order: int) -> np.ndarray:
     if not 0 <= order <= CHECK_ORDER:
         raise ValueError(f"order must be 0..{CHECK_ORDER}, got {order}")
     s = np.atleast_1d(np.asarray(s, dtype=float))
+    return _basis(s, fourier_terms, order, None)
+
+
+def _basis(s: np.ndarray, fourier_terms: int, order: int, trig) -> np.ndarray:
     hermite = _monomial_derivatives(s, order) @ hermite_monomials()  # (N, 6)
     if fourier_terms == 0:
         return hermite
-    fourier = fourier_derivatives(s, fourier_terms, order) - hermite @ _boundary_values(fourier_terms)
+    fourier = fourier_derivatives(s, fourier_terms, order, trig) - hermite @ _boundary_values(fourier_terms)
     return np.hstack([hermite, fourier])
+
+
+def basis_stack(s: np.ndarray, fourier_terms: int, orders: int) -> list[np.ndarray]:
+    """``[basis_matrices(s, fourier_terms, m) for m in range(orders)]``, the cos and sin computed once."""
+    s = np.atleast_1d(np.asarray(s, dtype=float))
+    w = np.pi * np.arange(1, fourier_terms + 1)
+    trig = _trig(s, w) if fourier_terms else None
+    return [_basis(s, fourier_terms, m, trig) for m in range(orders)]
 
 
 @dataclass(frozen=True)

@@ -25,7 +25,7 @@ from planner.dynamics.inverse import (
     simpson_weights,
 )
 from planner.dynamics.kinematics import IKResult, inverse_kinematics
-from planner.model.basis import MAX_ORDER, Trajectory, basis_matrices
+from planner.model.basis import MAX_ORDER, Trajectory, basis_matrices, basis_stack
 from planner.model.problem import Problem
 
 QUANTITIES = ("q", "qd", "qdd", "qddd")
@@ -174,6 +174,24 @@ class NLP:
         a, b = z[:, col : col + K], z[:, col + K : col + 2 * K]
         return Trajectory(p.t0, self.tf(x), p.q0, p.qd0, qdd0, qf, p.qdf, qddf, a, b)
 
+    def coefficients(self, x: np.ndarray) -> tuple[float, np.ndarray]:
+        """Duration T [s] and coefficient matrix Y (6 + 2K, n) of x: ``trajectory(x)``'s, without the object.
+
+        The evaluations' hot path (the same numbers: each entry is one product or a copy).
+        """
+        p = self.problem
+        T = self.tf(x) - p.t0
+        Y = np.empty((6 + 2 * self.fourier_terms, self.n))
+        Y[0], Y[1], Y[3], Y[4] = p.q0, T * p.qd0, p.qf if p.qf is not None else 0.0, T * p.qdf
+        if not self.free_qdd0:
+            Y[2] = T**2 * p.qdd0
+        if not self.free_qddf:
+            Y[5] = T**2 * p.qddf
+        Y[self._z_rows] = np.asarray(x[: self.n * self.nz]).reshape(self.n, self.nz).T
+        if self._accel_rows:
+            Y[self._accel_rows] *= T**2
+        return float(T), Y
+
     def pack(self, traj: Trajectory) -> np.ndarray:
         """Decision vector of a trajectory with this problem's boundary states."""
         parts = []
@@ -247,11 +265,9 @@ class NLP:
         bases = self._bases.get(grid)
         if bases is None:
             g = self._grids[grid]
-            bases = self._bases[grid] = [basis_matrices(g, p.terms, m) for m in range(MAX_ORDER + 1)]
+            bases = self._bases[grid] = basis_stack(g, p.terms, MAX_ORDER + 1)
         s = self._grids[grid]
-        traj = self.trajectory(x)
-        T = traj.duration
-        Y = traj.coefficients()  # (6 + 2K, n)
+        T, Y = self.coefficients(x)  # (6 + 2K, n)
         values = [bases[m] @ Y / T**m for m in range(MAX_ORDER + 1)]
         t = p.t0 + T * s
         if not derivatives:
@@ -262,6 +278,7 @@ class NLP:
         jacs = self._kinematic_jacobians(grid, D, N, n, T)
         if self.free_time:
             dY = np.zeros_like(Y)  # dY/dT at fixed free variables
+            traj = self.trajectory(x)
             dY[1], dY[4] = traj.qd0, traj.qdf
             dY[2], dY[5] = 2 * T * traj.qdd0, 2 * T * traj.qddf
             dT = [bases[m] @ dY / T**m - m * values[m] / T for m in range(MAX_ORDER + 1)]
@@ -290,7 +307,7 @@ class NLP:
         """d^order q_i / dt^order (N, nz) on the sample grid per free variable of joint i, at duration T."""
         bases = self._bases.get("samples")
         if bases is None:
-            bases = [basis_matrices(self.grid, self.fourier_terms, m) for m in range(MAX_ORDER + 1)]
+            bases = basis_stack(self.grid, self.fourier_terms, MAX_ORDER + 1)
             self._bases["samples"] = bases
         return bases[order] @ self._selection(T) / T**order
 

@@ -34,6 +34,7 @@ from planner.nlp.program import NLP
 
 DEFAULT_MAX_TERMS = 8
 DEFAULT_TERMS_TOL = 1e-4
+SEARCH_TOL = 1e-7  # sqp's tol while searching: J to ~1e-7 relative, far below DEFAULT_TERMS_TOL
 
 SolveOne = Callable[..., Result]  # solve_one(problem, x0=None, **options) -> Result
 
@@ -98,10 +99,14 @@ def solve_auto_terms(
         reason = f"samples = {problem.samples} resolve at most K = {top} (samples >= 8 (K + 1) + 1)"
     nit = nfev = 0
     elapsed = 0.0
+    # With sqp's default tolerance, the K compared are solved to SEARCH_TOL and the one kept is
+    # then polished at the default (Example 1: 41 -> 32 + 2 iterations, the same J to 1e-9).
+    polish = options.get("method", "sqp") == "sqp" and options.get("tol") is None
+    searching = dict(options, tol=SEARCH_TOL) if polish else options
     for K in range(1, top + 1):
         pk = replace(problem, terms=K)
         start = x0 if previous is None else with_one_more_term(pk, previous)
-        res = solve_one(pk, x0=start, **options)
+        res = solve_one(pk, x0=start, **searching)
         rows.append(TermsStep(K, float(res.cost), str(res.status), float(res.solve_time_s)))
         nit, nfev, elapsed = nit + res.nit, nfev + res.nfev, elapsed + res.solve_time_s
         first = res if first is None else first
@@ -118,6 +123,13 @@ def solve_auto_terms(
         previous = res
     chosen = best if best is not None else first
     K = chosen.trajectory.fourier_terms
+    if polish and chosen.success:
+        tight = solve_one(replace(problem, terms=K), x0=chosen, **options)
+        nit, nfev, elapsed = nit + tight.nit, nfev + tight.nfev, elapsed + tight.solve_time_s
+        if tight.success and tight.cost <= chosen.cost + 1e-9 * abs(chosen.cost):
+            spent = rows[K - 1].solve_time_s + tight.solve_time_s
+            rows[K - 1] = TermsStep(K, float(tight.cost), str(tight.status), spent)
+            chosen = replace(tight, initial_cost=chosen.initial_cost)
     message = f"{chosen.message}; terms=auto: K = {K} of 1..{rows[-1].terms} ({reason})"
     return replace(
         chosen,

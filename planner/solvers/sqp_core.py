@@ -262,8 +262,8 @@ def minimize_sqp(problem: SQPProblem, x0: np.ndarray, options: SQPOptions | None
             # the eigenvalue floor of _positive_model, not H or S (near-null, nearly linear
             # valleys: Example 1 at K >= 4 in raw coefficients; sqp.run's whitened coordinates
             # remove those, callers in other coordinates may not): the steps are too short.
-            # Try the minimiser of the quadratic through phi(0), its predicted slope and phi(1) (1-D interpolation,
-            # at most EXTRA_MAX full steps); keep it only if it lowers phi further.
+            # Try the minimiser of the quadratic through phi(0), its predicted slope and phi(1)
+            # (1-D interpolation, at most EXTRA_MAX full steps); keep it only if it lowers phi further.
             linear, got = pred + 0.5 * dHd, phi - (accepted.f + rho * accepted.theta)
             curv = 2.0 * (linear - got)  # the merit's curvature along d, measured
             longer = EXTRA_MAX if curv <= linear / EXTRA_MAX else linear / curv
