@@ -17,7 +17,7 @@ from planner.nlp.program import NLP
 from planner.solvers.certify import check_samples, ranked, violations
 from planner.solvers.common import preconditioner, stacked_equalities
 from planner.solvers.outcome import Outcome, SolveContext
-from planner.solvers.sqp import feasibility_tolerance, scaled_rows
+from planner.solvers.sqp import core_bounds, equality_rows, feasibility_tolerance, scaled_rows
 from planner.solvers.sqp_core import SQPOptions, SQPProblem, minimize_sqp
 
 PROXIMAL_WEIGHT = 1e-4  # weight of |u|^2/2, keeps the least-violation search near its start
@@ -74,19 +74,8 @@ def least_violation(nlp: NLP, constraints: list, ctx: SolveContext) -> Outcome:
     def derivatives(x: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
         return objective(x), metric @ (x - x0), metric
 
-    eq = None
-    efun, ejac = stacked_equalities(equalities, nlp, x0)
-    if efun is not None:
-
-        def eq(x: np.ndarray, jac: bool):
-            return efun(x), (ejac(x) if jac else None)
-
-    bounds = nlp.bounds()
-    problem = SQPProblem(
-        nlp.nx, objective, derivatives, scaled_rows(nlp, constraints), eq,
-        np.array([-np.inf if b[0] is None else b[0] for b in bounds]),
-        np.array([np.inf if b[1] is None else b[1] for b in bounds]),
-    )  # fmt: skip
+    eq = equality_rows(nlp, equalities, x0)
+    problem = SQPProblem(nlp.nx, objective, derivatives, scaled_rows(nlp, constraints), eq, *core_bounds(nlp))
     settings = SQPOptions(
         maxiter=ctx.options.maxiter or 500, tol=1e-12,
         feas_tol=feasibility_tolerance(constraints, equalities), stop_feasible=True,

@@ -41,7 +41,7 @@ from planner.nlp.costs import Acceleration
 from planner.nlp.program import NLP, Samples
 from planner.solvers.common import needs_dynamics, stacked_equalities
 from planner.solvers.outcome import Options, Outcome, Round
-from planner.solvers.sqp_core import SQPOptions, SQPProblem, minimize_sqp
+from planner.solvers.sqp_core import Rows, SQPOptions, SQPProblem, minimize_sqp
 
 REGULARISER = 1e-6  # share of the scaled cost (1 at the initial guess)
 SHARE_MAX = 1e-4  # largest share of the cost the regulariser may take at a round's end point
@@ -114,6 +114,41 @@ def scaled_rows(nlp: NLP, constraints: list):
     return rows
 
 
+def equality_rows(nlp: NLP, equalities: list, x_ref: np.ndarray) -> Rows | None:
+    """h(x) = 0 of every equality as the core's rows (those no variable moves at ``x_ref`` left out)."""
+    efun, ejac = stacked_equalities(equalities, nlp, x_ref)
+    if efun is None:
+        return None
+
+    def rows(x: np.ndarray, jac: bool):
+        return efun(x), (ejac(x) if jac else None)
+
+    return rows
+
+
+def in_whitened(rows: Rows | None, W: Whitening) -> Rows | None:
+    """``rows`` of x as rows of u, x = W u: the values at W u and the Jacobian J W."""
+    if rows is None:
+        return None
+
+    def rows_of_u(u: np.ndarray, jac: bool):
+        g, J = rows(W.x(u), jac)
+        return g, (None if J is None else W.columns(J))
+
+    return rows_of_u
+
+
+def core_bounds(nlp: NLP) -> tuple[np.ndarray, np.ndarray]:
+    """The NLP's simple bounds as the core's (lower, upper) arrays, +-inf where unbounded.
+
+    Only a free final time is bounded, and its column is the same in x and in u.
+    """
+    bounds = nlp.bounds()
+    lower = np.array([-np.inf if b[0] is None else b[0] for b in bounds])
+    upper = np.array([np.inf if b[1] is None else b[1] for b in bounds])
+    return lower, upper
+
+
 def feasibility_tolerance(constraints: list, equalities: list) -> float:
     """A tenth of the tightest dense-check tolerance, in the scaled rows' units (at most 1e-8)."""
     tols = [0.1 * c.tolerance / float(np.max(c.column_scale(), initial=1.0)) for c in constraints]
@@ -154,22 +189,6 @@ def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
         grad = scale * sum(c.gradient(nlp, smp) for c in costs)
         return f, grad, scale * sum(curvature(c, smp) for c in costs)
 
-    eq = None
-    efun, ejac = stacked_equalities(rnd.equalities, nlp, x)
-    if efun is not None:
-
-        def eq(u: np.ndarray, jac: bool):
-            x = W.x(u)
-            return efun(x), (W.columns(ejac(x)) if jac else None)
-
-    raw_rows = scaled_rows(nlp, rnd.constraints)
-    ineq = None
-    if raw_rows is not None:
-
-        def ineq(u: np.ndarray, jac: bool):
-            g, J = raw_rows(W.x(u), jac)
-            return g, (None if J is None else W.columns(J))
-
     def notify(it, u, f, theta, step):
         if ctx is None:
             return
@@ -178,12 +197,9 @@ def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
             cost = objective.value(nlp.evaluate(W.x(u), derivatives=False))
             options.callback(ctx.iterations, float(cost), float(theta), float(step))
 
-    bounds = nlp.bounds()
-    problem = SQPProblem(
-        nlp.nx, value, derivatives, ineq, eq,
-        np.array([-np.inf if b[0] is None else b[0] for b in bounds]),
-        np.array([np.inf if b[1] is None else b[1] for b in bounds]),
-    )  # fmt: skip
+    eq = in_whitened(equality_rows(nlp, rnd.equalities, x), W)
+    ineq = in_whitened(scaled_rows(nlp, rnd.constraints), W)
+    problem = SQPProblem(nlp.nx, value, derivatives, ineq, eq, *core_bounds(nlp))
     settings = SQPOptions(
         maxiter=options.maxiter or 500, tol=options.tol or 1e-10,
         feas_tol=feasibility_tolerance(rnd.constraints, rnd.equalities),
