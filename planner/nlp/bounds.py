@@ -43,6 +43,11 @@ class SampleBounds(PathConstraint):
         """0..3 for q, qd, qdd, qddd; None for torques (they need RNEA, not a root of the basis)."""
         return ORDERS.get(self.quantity)
 
+    @property
+    def affine_in_coefficients(self) -> bool:
+        """True for q, qd, qdd, qddd (linear in the basis coefficients); torques are not (RNEA)."""
+        return self.quantity in ORDERS
+
     def bounded_joints(self) -> np.ndarray:
         """Joints with a finite lower or upper bound."""
         return np.flatnonzero(np.isfinite(self.lower) | np.isfinite(self.upper))

@@ -51,6 +51,15 @@ class PathConstraint:
         """
         return None
 
+    @property
+    def affine_in_coefficients(self) -> bool:
+        """True when the margins are affine in the trajectory's coefficients at a fixed final time.
+
+        Their Jacobian is then the same at every x (the solver builds it once); False for
+        any kind that is not (torques, distances).
+        """
+        return False
+
     def bounded_joints(self) -> np.ndarray:
         """Joints (indices) a kinematic bound limits; empty for any other kind."""
         return np.empty(0, dtype=int)

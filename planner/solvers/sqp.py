@@ -89,8 +89,8 @@ def scaled_rows(nlp: NLP, constraints: list):
     dynamics = needs_dynamics(constraints)
     scales = [c.column_scale() for c in constraints]
     nx = nlp.nx
-    # A kinematic bound's rows are affine in x at a fixed final time: its Jacobian is built once.
-    constant = [c.kinematic_order is not None and not nlp.free_time for c in constraints]
+    # Rows affine in the coefficients have a constant Jacobian at a fixed final time: built once.
+    constant = [c.affine_in_coefficients and not nlp.free_time for c in constraints]
     kept: dict[int, np.ndarray] = {}
 
     def scaled_jacobian(k: int, c, s: np.ndarray, smp) -> np.ndarray:
