@@ -6,9 +6,18 @@ import pytest
 
 import robots
 from planner import InvalidInputError, Problem, solve
+from planner.model.obstacles import Sphere
 from planner.nlp.assembly import problem_constraints
 from planner.nlp.program import NLP
-from tests.constraint_cases import LIMIT_CASES, LIMIT_FIELDS, SAMPLES, TERMS, dense_times, fd_jacobian
+from tests.constraint_cases import (
+    LIMIT_CASES,
+    LIMIT_FIELDS,
+    OBSTACLE_SPHERE,
+    SAMPLES,
+    TERMS,
+    dense_times,
+    fd_jacobian,
+)
 
 ACTIVE_SHARE = 0.999  # an active limit is reached: the optimum rides it (to solver accuracy, << 0.1 %)
 
@@ -163,3 +172,20 @@ def test_limit_jacobians_match_finite_differences():
         numeric = fd_jacobian(lambda y, c=c: c.margins(nlp.evaluate(y, derivatives=False)), x)
         # Samples are smooth in x: central differences with h = 1e-6 are good to ~1e-7 relative.
         np.testing.assert_allclose(jac, numeric, atol=1e-6 * max(1.0, np.abs(numeric).max()), err_msg=c.name)
+
+
+def test_affine_in_coefficients_means_the_jacobian_is_the_same_everywhere():
+    # sqp builds such a constraint's Jacobian once at a fixed final time: kinematic bounds only.
+    _, q0, qf, kwargs = LIMIT_CASES["torque_limits"]
+    limits = dict(accel_limits=3.0, jerk_limits=20.0, obstacles=[Sphere(**OBSTACLE_SPHERE)])
+    p = Problem(robots.load("ur5"), q0, qf, terms=TERMS, samples=25, **limits, **kwargs)
+    nlp = NLP(p)
+    rng = np.random.default_rng(4)
+    x, y = (nlp.initial_guess() + 0.1 * rng.normal(size=nlp.nx) for _ in range(2))
+    affine = {}
+    for c in problem_constraints(p):
+        jx, jy = c.jacobian(nlp.evaluate(x)), c.jacobian(nlp.evaluate(y))
+        affine[c.name] = c.affine_in_coefficients
+        assert np.allclose(jx, jy, rtol=1e-12, atol=1e-12 * np.abs(jx).max()) == affine[c.name], c.name
+    kinematic = ["position_limits", "velocity_limits", "acceleration_limits", "jerk_limits"]
+    assert affine == {**dict.fromkeys(kinematic, True), "torque_limits": False, "obstacles": False}
