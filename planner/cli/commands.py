@@ -91,17 +91,20 @@ def cmd_plan(args: argparse.Namespace) -> int:
 def _progress(args: argparse.Namespace, problem, options: dict):
     """The stderr reporter of the solve; --time-limit and --warm-start go into ``options``.
 
-    One line for what cannot combine: --verbose/--time-limit need sqp; --verbose shows one
-    solve, not the starts of --starts N (they run in other processes).
+    One line for what cannot combine: --verbose/--time-limit need a back-end of dispatch.TIMED
+    (sqp); --verbose shows one solve, not the starts of --starts N (they run in other processes).
     """
     from planner.cli.progress import Progress, cost_unit
     from planner.cli.search import warm_start_plan
+    from planner.solvers.dispatch import TIMED
 
     method = options.get("method", "sqp")
     starts = options.get("starts", 1)
-    if (args.verbose or args.time_limit is not None) and method != "sqp":
+    timed = method in TIMED  # the back-ends that honour a callback and a time limit
+    if (args.verbose or args.time_limit is not None) and not timed:
         flag = "--verbose" if args.verbose else "--time-limit"
-        raise InvalidInputError(f"{flag} needs --method sqp (the other solvers report no iterations), "
+        needs = " or ".join(f"--method {m}" for m in TIMED)
+        raise InvalidInputError(f"{flag} needs {needs} (the other solvers report no iterations), "
                                 f"got --method {method}")  # fmt: skip
     if args.verbose and (starts > 1 or args.scheduler):
         raise InvalidInputError(
@@ -114,7 +117,7 @@ def _progress(args: argparse.Namespace, problem, options: dict):
         options["x0"] = warm_start_plan(args.warm_start, problem, options)
     label = f"solving {starts} starts" if starts > 1 else f"solving ({method})"
     progress = Progress(verbose=args.verbose, quiet=args.quiet, label=label, unit=cost_unit(problem))
-    if starts == 1 and not args.scheduler and method == "sqp":
+    if starts == 1 and not args.scheduler and timed:
         options["callback"] = progress.callback
     return progress
 
