@@ -16,11 +16,13 @@ process of ``--starts``) takes long; it never touches the solve's numbers.
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import threading
 import time
 from typing import TextIO
+
+from planner._checks import seconds
+from planner.exceptions import InvalidInputError
 
 DELAY_S = 2.0  # a solve shorter than this prints nothing
 TTY_INTERVAL_S = 0.25  # redraw period on a terminal
@@ -28,14 +30,11 @@ LOG_INTERVAL_S = 5.0  # at most one line this often when stderr is a file or a p
 
 
 def positive_seconds(text: str) -> float:
-    """argparse type of --time-limit: a finite number of seconds > 0."""
+    """argparse type of --time-limit: a finite number of seconds > 0 (planner._checks.seconds)."""
     try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be a number of seconds > 0, got {text!r}") from None
-    if not (value > 0 and math.isfinite(value)):
-        raise argparse.ArgumentTypeError(f"must be a finite number of seconds > 0, got {text!r}")
-    return value
+        return seconds(text, "")
+    except InvalidInputError as exc:  # argparse names the option itself: "argument --time-limit: ..."
+        raise argparse.ArgumentTypeError(str(exc).strip()) from None
 
 
 def add_progress_arguments(p: argparse.ArgumentParser) -> None:
