@@ -94,7 +94,7 @@ def _progress(args: argparse.Namespace, problem, options: dict):
     One line for what cannot combine: --verbose/--time-limit need a back-end of dispatch.TIMED
     (sqp); --verbose shows one solve, not the starts of --starts N (they run in other processes).
     """
-    from planner.cli.progress import Progress, cost_unit
+    from planner.cli.progress import Progress, cost_sum, cost_unit
     from planner.cli.search import warm_start_plan
     from planner.solvers.dispatch import TIMED
 
@@ -116,7 +116,8 @@ def _progress(args: argparse.Namespace, problem, options: dict):
     if args.warm_start is not None:
         options["x0"] = warm_start_plan(args.warm_start, problem, options)
     label = f"solving {starts} starts" if starts > 1 else f"solving ({method})"
-    progress = Progress(verbose=args.verbose, quiet=args.quiet, label=label, unit=cost_unit(problem))
+    progress = Progress(verbose=args.verbose, quiet=args.quiet, label=label, unit=cost_unit(problem),
+                        terms=cost_sum(problem))  # fmt: skip
     if starts == 1 and not args.scheduler and timed:
         options["callback"] = progress.callback
     return progress

@@ -1,7 +1,8 @@
 """What ``fourier-plan plan`` shows on stderr while it solves: ``--verbose`` lines, a progress line.
 
 - ``--verbose``: a header, then one line per solver iteration (sqp): iteration, cost
-  on the samples, worst row violation (relative to its bound's size), step (the largest
+  on the samples (a cost of several or weighted terms has no single unit: a first line
+  says what it sums), worst row violation (relative to its bound's size), step (the largest
   change of a decision variable). Numbered across certification rounds and, with
   ``--terms auto``, across K.
 - otherwise, unless ``--quiet``: nothing for a solve shorter than ``DELAY_S``; after
@@ -61,14 +62,26 @@ def add_progress_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def cost_unit(problem) -> str:
-    """The unit of the solver's cost: that of its one cost term at weight 1, else 'weighted sum'."""
-    from planner.model.objective import COST_UNITS
+    """The unit of the solver's cost: that of its one term at weight 1; '' when it has no single unit."""
     from planner.nlp.assembly import problem_costs
 
     costs = problem_costs(problem)
-    if len(costs) == 1 and float(costs[0].weight) == 1.0 and costs[0].name in COST_UNITS:
-        return COST_UNITS[costs[0].name]
-    return "weighted sum"
+    if len(costs) == 1 and float(costs[0].weight) == 1.0:
+        return costs[0].unit
+    return ""
+
+
+def cost_sum(problem) -> str:
+    """What a cost without a single unit adds up, e.g. '1 x effort [N^2 m^2 s] + 0.1 x accel [rad^2/s^3]'."""
+    from planner.nlp.assembly import problem_costs
+
+    if cost_unit(problem):
+        return ""
+    parts = []
+    for term in problem_costs(problem):
+        unit = f" [{term.unit}]" if term.unit else ""
+        parts.append(f"{float(term.weight):g} x {term.name}{unit}")
+    return " + ".join(parts)
 
 
 class Progress:
@@ -82,12 +95,13 @@ class Progress:
         quiet: bool = False,
         label: str = "solving",
         unit: str = "",
+        terms: str = "",
         delay_s: float = DELAY_S,
         tty_interval_s: float = TTY_INTERVAL_S,
         log_interval_s: float = LOG_INTERVAL_S,
     ) -> None:
         self.stream = sys.stderr if stream is None else stream
-        self.verbose, self.label, self.unit = verbose, label, unit
+        self.verbose, self.label, self.unit, self.terms = verbose, label, unit, terms
         self.ticking = not (verbose or quiet)
         self.delay_s, self.tty_interval_s, self.log_interval_s = delay_s, tty_interval_s, log_interval_s
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
@@ -107,6 +121,8 @@ class Progress:
             return
         with self._lock:
             if not self._headed:
+                if self.terms:  # several or weighted terms: no single unit, say what the cost sums
+                    print(f"cost = {self.terms}", file=self.stream)
                 unit = f" [{self.unit}]" if self.unit else ""
                 print(f"{'iter':>5}  {'cost' + unit:>22}  {'worst violation [rel]':>21}  "
                       f"{'step [max |dx|]':>15}", file=self.stream)  # fmt: skip
@@ -119,7 +135,7 @@ class Progress:
         text = f"fourier-plan: {self.label}: {time.monotonic() - self._start:.0f} s"
         if self.last is not None:
             it, cost, violation, _ = self.last
-            unit = f" {self.unit}" if self.unit and self.unit != "weighted sum" else ""
+            unit = f" {self.unit}" if self.unit else ""
             text += f", iteration {it}, cost {cost:.6g}{unit}, worst violation {violation:.1e}"
         return text
 

@@ -58,6 +58,14 @@ def test_verbose_prints_one_numbered_line_per_iteration(capsys):
     assert all(float(r[2]) == 0.0 for r in rows)  # unconstrained: nothing to violate
 
 
+def test_verbose_names_the_terms_of_a_cost_with_no_single_unit(capsys):
+    code, _, err = _run(capsys, *EXAMPLE1, "--accel-weight", "0.1", "--verbose")
+    lines = err.splitlines()
+    assert code == 0 and lines[0] == "cost = 1 x effort [N^2 m^2 s] + 0.1 x accel [rad^2/s^3]"
+    assert lines[1].split()[:3] == ["iter", "cost", "worst"]  # no unit in the column header
+    assert "weighted sum" not in err
+
+
 def test_a_short_solve_prints_nothing_on_stderr(capsys):
     code, out, err = _run(capsys, *EXAMPLE1)
     assert code == 0 and "status success" in out
