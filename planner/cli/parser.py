@@ -55,10 +55,13 @@ def version() -> str:
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line error message instead of usage + error."""
+    """argparse with one line, like the commands' own errors (app.main), instead of usage + error.
+
+    Also in a subcommand: "fourier-plan: error: ...", not "fourier-plan plan: error: ...".
+    """
 
     def error(self, message: str) -> None:  # type: ignore[override]
-        self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
+        self.exit(EXIT_USAGE, f"fourier-plan: error: {message}\n")
 
 
 def add_motion_arguments(p: argparse.ArgumentParser) -> None:

@@ -139,3 +139,20 @@ def test_magnitudes_no_robot_moves_are_refused(args, message, run, recwarn):
     assert ran.returncode == 2 and ran.stdout == ""
     assert one_error_line(ran.stderr) == message  # one line: no RuntimeWarning about x0 before it
     assert not [w for w in recwarn if issubclass(w.category, RuntimeWarning)]
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["plan", "--bogus"], "the following arguments are required: robot"),
+        ([*PLAN, "--bogus"], "unrecognized arguments: --bogus"),
+        ([*PLAN, "--time-limit", "soon"], "argument --time-limit: must be a number of seconds > 0"),
+        (["plot", "plan.json"], "the following arguments are required: --out"),
+        (["frobnicate"], "argument command: invalid choice: 'frobnicate' (choose from "),
+    ],
+)
+def test_usage_errors_read_like_the_commands_own(args, message, run):
+    """argparse's errors, in a subcommand too: one 'fourier-plan: error: ...' line, exit 2."""
+    ran = run(*args)
+    assert ran.returncode == 2 and ran.stdout == ""
+    assert one_error_line(ran.stderr).startswith(message)
