@@ -286,18 +286,13 @@ class NLP:
         if not dynamics:
             return Samples(s, t, T, *values, None, *jacs, None)
         tau, a_q, a_v, mass = inverse_dynamics_derivatives(robot, self.data, *values[:3])
-        # dtau/dx of joint l's variable k is column l of each partial times D[k]: outer
-        # products, not the (n x n) @ (n x n nz) products of the block-sparse Jacobians.
-        # One free variable k at a time: each product then runs over whole (n x n)
-        # partials (a broadcast whose inner loop is nz long is 2.4x slower at n = 32).
-        blocks = np.empty((N, n, n, self.nz))
-        part = np.empty((N, n, n))
-        for k in range(self.nz):
-            out = blocks[..., k]
-            np.multiply(a_q, D[0][:, k, None, None], out=out)
-            out += np.multiply(a_v, D[1][:, k, None, None], out=part)
-            out += np.multiply(mass, D[2][:, k, None, None], out=part)
-        dtau = blocks.reshape(N, n, n * self.nz)
+        # dtau/dx of joint l's variable k is column l of each partial times D[k]: per sample,
+        # one (n n x 3) @ (3 x nz) product of the stacked partials and free maps (not the
+        # (n x n) @ (n x n nz) products of the block-sparse Jacobians; 5x faster at n = 32
+        # than a loop over k writing strided columns).
+        partials = np.stack([a_q, a_v, mass], axis=-1).reshape(N, n * n, 3)
+        maps = np.stack(D[:3], axis=1)  # (N, 3, nz)
+        dtau = np.matmul(partials, maps).reshape(N, n, n * self.nz)
         if self.free_time:
             last = a_q @ dT[0][:, :, None] + a_v @ dT[1][:, :, None] + mass @ dT[2][:, :, None]
             dtau = np.concatenate([dtau, last], axis=2)
