@@ -361,6 +361,60 @@ def print_sweep(sweep: list[dict], rows: list[dict]) -> None:
         )
 
 
+def _time_cell(seconds: float) -> str:
+    return f"{seconds * 1e3:.0f} ms" if seconds < 10.0 else f"{seconds:.1f} s"
+
+
+def markdown(document: dict) -> str:
+    """The README's tables of a run, from its JSON: every solver per case, the K sweep, the exponents.
+
+    Chains of 2 and 4 joints and the unsolved cubic stay in the JSON only.
+    """
+    out = [
+        "| case | solver | effort J | final err | worst viol | iter | time | runs | ratio | status |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |",
+    ]
+    for r in document["rows"]:
+        if r["case"] in ("ex1-cubic", "chain2", "chain4"):
+            continue
+        if "cost" not in r:
+            out.append(f"| {r['case']} | {r['solver']} | | | | | | | | {r['status']} |")
+            continue
+        viol = f"{r['worst_kind'] or '-'} {r['worst_violation']:.1e}" if r["worst_violation"] > 0 else "0"
+        runs = str(r["runs"]) if r["runs"] else "1 (warm-up)"
+        ratio = f"{r['ratio_to_ours']:.2f}" if "ratio_to_ours" in r else ""
+        out.append(
+            f"| {r['case']} | {r['solver']} | {r['cost']:.6g} | {r['final_error']:.0e} | {viol} | "
+            f"{r['iterations']} | {_time_cell(r['time_s'])} | {runs} | {ratio} | {r['status']} |"
+        )
+    sweep = document.get("terms_sweep") or []
+    if sweep:
+        out += [
+            "",
+            "| K | variables | our J | vs collocation | iterations | time | collocation time / ours "
+            "| status |",
+            "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |",
+        ]
+        for k in sweep:
+            out.append(
+                f"| {k['terms']} | {k['variables']} | {k['cost']:.4f} | "
+                f"{100 * k['cost_vs_collocation']:+.3f} % | "
+                f"{k['iterations']} | {_time_cell(k['time_s'])} | {k['collocation_time_over_ours']:.2f} | "
+                f"{k['status']} |"
+            )
+    fits = document.get("scaling") or {}
+    if fits:
+        cells = []
+        for solver, f in fits.items():
+            big = "" if f.get("exponent_n_ge_8") is None else f" (n^{f['exponent_n_ge_8']:.2f})"
+            cells.append(f"{solver} n^{f['exponent']:.2f}{big}")
+        out += [
+            "",
+            "Fitted time exponents over the chains (over 8-32 in brackets): " + ", ".join(cells) + ".",
+        ]
+    return "\n".join(out)
+
+
 def add_ratios(rows: list[dict]) -> None:
     for r in rows:
         ours = next((o for o in rows if o["case"] == r["case"] and o.get("default")), None)
@@ -513,7 +567,12 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--no-crocoddyl", action="store_true")
     parser.add_argument("--out", default=None)
     parser.add_argument("--replot", action="store_true", help="redraw the plot from the JSON, no solving")
+    parser.add_argument("--markdown", action="store_true", help="print the README tables from the JSON")
     args = parser.parse_args(argv)
+    if args.markdown:
+        path = Path(args.out) if args.out else RESULTS / "peers.json"
+        print(markdown(json.loads(path.read_text())))
+        return
     if args.replot:  # the figure of an earlier run, from its own numbers
         path = Path(args.out) if args.out else RESULTS / "peers.json"
         document = json.loads(path.read_text())
