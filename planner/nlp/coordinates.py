@@ -90,6 +90,8 @@ class Whitening:
         """A Jacobian (..., nx) with respect to x as one with respect to u: J W."""
         J = np.asarray(J, dtype=float)
         k = self.n * self.nz
+        if k == J.shape[-1] and J.flags.c_contiguous:  # one product over every joint's block
+            return (J.reshape(-1, self.nz) @ self.Wz).reshape(J.shape)
         lead = J.shape[:-1]
         moved = (J[..., :k].reshape(*lead, self.n, self.nz) @ self.Wz).reshape(*lead, k)
         return moved if k == J.shape[-1] else np.concatenate([moved, J[..., k:]], axis=-1)

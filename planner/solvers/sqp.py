@@ -82,8 +82,11 @@ def lighter(reg: Acceleration, share: float) -> Acceleration:
     return Acceleration(reg.weight * SHARE_TARGET / share, name=reg.name)
 
 
-def scaled_rows(nlp: NLP, constraints: list):
-    """g(x) >= 0 of every row of every constraint, each divided by its column's size, and J."""
+def scaled_rows(nlp: NLP, constraints: list, whitening: Whitening | None = None):
+    """g >= 0 of every row of every constraint, each divided by its column's size, and J.
+
+    With ``whitening`` the rows are functions of u, x = W u, and J is with respect to u.
+    """
     if not constraints:
         return None
     dynamics = needs_dynamics(constraints)
@@ -97,11 +100,14 @@ def scaled_rows(nlp: NLP, constraints: list):
         if k in kept:
             return kept[k]
         J = (c.jacobian(smp).reshape(-1, c.columns, nx) / s[None, :, None]).reshape(-1, nx)
+        if whitening is not None:
+            J = whitening.columns(J)
         if constant[k]:
             kept[k] = J
         return J
 
-    def rows(x: np.ndarray, jac: bool):
+    def rows(v: np.ndarray, jac: bool):
+        x = v if whitening is None else whitening.x(v)
         smp = nlp.evaluate(x, derivatives=jac, grid="constraints", dynamics=dynamics)
         g = np.concatenate(
             [(c.margins(smp).reshape(-1, c.columns) / s).ravel() for c, s in zip(constraints, scales)]
@@ -198,7 +204,7 @@ def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
             options.callback(ctx.iterations, float(cost), float(theta), float(step))
 
     eq = in_whitened(equality_rows(nlp, rnd.equalities, x), W)
-    ineq = in_whitened(scaled_rows(nlp, rnd.constraints), W)
+    ineq = scaled_rows(nlp, rnd.constraints, W)
     problem = SQPProblem(nlp.nx, value, derivatives, ineq, eq, *core_bounds(nlp))
     settings = SQPOptions(
         maxiter=options.maxiter or 500, tol=options.tol or 1e-10,
