@@ -57,7 +57,9 @@ def _monomial_derivatives(s: np.ndarray, order: int) -> np.ndarray:
     return factors[None, :] * s[:, None] ** powers[None, :]
 
 
-def fourier_derivatives(s: np.ndarray, fourier_terms: int, order: int, trig=None) -> np.ndarray:
+def fourier_derivatives(
+    s: np.ndarray, fourier_terms: int, order: int, trig: tuple[np.ndarray, np.ndarray] | None = None
+) -> np.ndarray:
     """d^order/ds^order of [cos(k pi s)]_k and [sin(k pi s)]_k, shape (N, 2K).
 
     Each derivative is +-cos or +-sin of k pi s (a quarter-period phase shift, applied
@@ -98,7 +100,10 @@ def basis_matrices(s: np.ndarray, fourier_terms: int, order: int) -> np.ndarray:
     return _basis(s, fourier_terms, order, None)
 
 
-def _basis(s: np.ndarray, fourier_terms: int, order: int, trig) -> np.ndarray:
+def _basis(
+    s: np.ndarray, fourier_terms: int, order: int, trig: tuple[np.ndarray, np.ndarray] | None
+) -> np.ndarray:
+    """basis_matrices' body, with the (cos, sin) of the phases if the caller has them."""
     hermite = _monomial_derivatives(s, order) @ hermite_monomials()  # (N, 6)
     if fourier_terms == 0:
         return hermite

@@ -51,8 +51,7 @@ class Whitening:
         Depends only on the problem's samples, basis and initial final time, so every NLP
         of one problem (certification rounds add points) gets the same W.
         """
-        T = float(nlp.problem.tf - nlp.problem.t0)
-        A = nlp.free_variable_basis(order=2, T=T)  # (N, nz): one joint's qdd per variable
+        A = nlp.free_variable_basis(order=2)  # (N, nz): one joint's qdd per variable
         A = np.sqrt(nlp.weights)[:, None] * A
         nz = A.shape[1]
         if nz == 0:

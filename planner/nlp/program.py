@@ -262,10 +262,7 @@ class NLP:
 
     def _evaluate(self, x: np.ndarray, derivatives: bool, grid: str, dynamics: bool) -> Samples:
         p, robot = self.problem, self.problem.robot
-        bases = self._bases.get(grid)
-        if bases is None:
-            g = self._grids[grid]
-            bases = self._bases[grid] = basis_stack(g, p.terms, MAX_ORDER + 1)
+        bases = self._grid_bases(grid)
         s = self._grids[grid]
         T, Y = self.coefficients(x)  # (6 + 2K, n)
         values = [bases[m] @ Y / T**m for m in range(MAX_ORDER + 1)]
@@ -298,20 +295,17 @@ class NLP:
             dtau = np.concatenate([dtau, last], axis=2)
         return Samples(s, t, T, *values, tau, *jacs, dtau)
 
-    def free_variable_basis(self, order: int, T: float) -> np.ndarray:
-        """d^order q_i / dt^order (N, nz) on the sample grid per free variable of joint i, at duration T."""
-        bases = self._bases.get("samples")
-        if bases is None:
-            bases = basis_stack(self.grid, self.fourier_terms, MAX_ORDER + 1)
-            self._bases["samples"] = bases
-        return bases[order] @ self._selection(T) / T**order
+    def free_variable_basis(self, order: int) -> np.ndarray:
+        """d^order q_i / dt^order (N, nz) on the samples per free variable of joint i, at the problem's tf."""
+        T = float(self.problem.tf - self.problem.t0)
+        return self._free_maps("samples", self._grid_bases("samples"), T)[order]
 
-    def _selection(self, T: float) -> np.ndarray:
-        """E (6 + 2K, nz): one joint's free variables z_i to its coefficient column y_i."""
-        E = np.zeros((6 + 2 * self.fourier_terms, self.nz))
-        E[self._z_rows, np.arange(self.nz)] = 1.0
-        E[self._accel_rows, np.arange(len(self._accel_rows))] = T**2
-        return E
+    def _grid_bases(self, grid: str) -> list[np.ndarray]:
+        """The basis matrices of every order on ``grid``, built on first use."""
+        bases = self._bases.get(grid)
+        if bases is None:
+            bases = self._bases[grid] = basis_stack(self._grids[grid], self.fourier_terms, MAX_ORDER + 1)
+        return bases
 
     def _free_maps(self, grid: str, bases: list[np.ndarray], T: float) -> list[np.ndarray]:
         """bases[m] @ E / T^m per order: E maps one joint's free variables z_i to its column y_i.
@@ -321,7 +315,9 @@ class NLP:
         key = ("maps", grid)
         if not self.free_time and key in self._constant:
             return self._constant[key]
-        E = self._selection(T)
+        E = np.zeros((6 + 2 * self.fourier_terms, self.nz))
+        E[self._z_rows, np.arange(self.nz)] = 1.0
+        E[self._accel_rows, np.arange(len(self._accel_rows))] = T**2
         out = [bases[m] @ E / T**m for m in range(MAX_ORDER + 1)]
         if not self.free_time:
             self._constant[key] = out

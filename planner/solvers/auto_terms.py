@@ -100,7 +100,7 @@ def solve_auto_terms(
     nit = nfev = 0
     elapsed = 0.0
     # With sqp's default tolerance, the K compared are solved to SEARCH_TOL and the one kept is
-    # then polished at the default (Example 1: 41 -> 32 + 2 iterations, the same J to 1e-9).
+    # then polished at the default (Example 1: 41 -> 32 + 4 iterations, the same J to 1e-11).
     polish = options.get("method", "sqp") == "sqp" and options.get("tol") is None
     searching = dict(options, tol=SEARCH_TOL) if polish else options
     for K in range(1, top + 1):

@@ -24,11 +24,9 @@ violation twice in a row, the status is "infeasible" (a local minimum of it).
 Globalisation: backtracking line search on phi (Armijo on the model's predicted
 reduction), with one second-order correction of the full step (the Maratos effect
 of curved rows); a failed line search, subproblem, iteration or time limit returns
-the best feasible point found, never a worse one. A full step that gains far more than
-predicted, with the model's curvature along it mostly the secant model's eigenvalue floor,
-is extended to the measured 1-D minimiser when that lowers the merit further. At
-convergence (feasible, model decrease below ``tol`` relative to 1 + |f|) the last, tiny
-step is taken if it does no harm.
+the best feasible point found, never a worse one. At convergence (feasible, model
+decrease below ``tol`` relative to 1 + |f|) the last, tiny step is taken if it does
+no harm.
 
 Why not the alternatives (README ur5 problem, 36 variables, 3,588 rows): SLSQP
 spends 14 of 15 s in its Fortran QP over every row; handing the full QP to a QP
@@ -55,8 +53,6 @@ RHO_MAX = 1e6  # beyond it the QP solvers lose accuracy (v against |u|^2 / 2)
 MU0, MU_MIN, MU_MAX = 1e-3, 1e-12, 1e8  # Levenberg damping, relative to diag(H)
 ARMIJO = 1e-4
 ALPHA_MIN = 1e-4
-RATIO_X = 1.5  # actual over predicted reduction above which a longer step is tried
-EXTRA_MAX = 100.0  # longest extrapolated step, in full steps
 Rows = Callable[[np.ndarray, bool], tuple[np.ndarray, np.ndarray | None]]
 
 
@@ -256,21 +252,6 @@ def minimize_sqp(problem: SQPProblem, x0: np.ndarray, options: SQPOptions | None
             record(0.0)
             continue
         ratio = (phi - (accepted.f + rho * accepted.theta)) / max(alpha * pred, 1e-300)
-        full_step = alpha == 1.0 and np.array_equal(accepted.x, np.clip(p.x + d, lo, hi))
-        if full_step and ratio > RATIO_X and secant and float(d @ (B - p.H - S) @ d) > 0.5 * dHd:
-            # Far more decrease than predicted, and most of the model's curvature along d is
-            # the eigenvalue floor of _positive_model, not H or S (near-null, nearly linear
-            # valleys: Example 1 at K >= 4 in raw coefficients; sqp.run's whitened coordinates
-            # remove those, callers in other coordinates may not): the steps are too short.
-            # Try the minimiser of the quadratic through phi(0), its predicted slope and phi(1)
-            # (1-D interpolation, at most EXTRA_MAX full steps); keep it only if it lowers phi further.
-            linear, got = pred + 0.5 * dHd, phi - (accepted.f + rho * accepted.theta)
-            curv = 2.0 * (linear - got)  # the merit's curvature along d, measured
-            longer = EXTRA_MAX if curv <= linear / EXTRA_MAX else linear / curv
-            t = trial(np.clip(p.x + longer * d, lo, hi))
-            nfev += 1
-            if np.isfinite(t.f + rho * t.theta) and t.f + rho * t.theta < phi - got:
-                accepted = t
         if alpha == 1.0 and ratio > 0.5:  # the model is good: trust it more
             mu = max(mu / 10.0, MU_MIN)
         elif alpha < 0.25 or ratio < 0.1:  # much worse than predicted: damp

@@ -59,7 +59,7 @@ def test_every_direction_moves_the_sampled_acceleration_alike(terms):
     problem = example1("unconstrained", terms=terms)
     nlp = NLP(problem)
     w = Whitening.of(nlp)
-    A = np.sqrt(nlp.weights)[:, None] * nlp.free_variable_basis(2, problem.tf - problem.t0)
+    A = np.sqrt(nlp.weights)[:, None] * nlp.free_variable_basis(2)
     sigma = np.linalg.svd(A, compute_uv=False)
     kept = sigma >= sigma[0] / AMPLIFICATION_MAX
     gram = (A @ w.Wz).T @ (A @ w.Wz) / sigma[0] ** 2

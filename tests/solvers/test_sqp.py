@@ -53,8 +53,8 @@ def test_example1_reaches_slsqps_kkt_point():
 def test_example1_flat_valleys_converge(terms):
     # At these K the paper's basis is nearly redundant (cos and sin on half a period): the
     # sampled acceleration basis has singular values down to 1e-12 of the largest, and in
-    # the raw coefficients sqp needed 15, 15 and 35 iterations (155, 500, 500 before the
-    # step extension). In whitened coordinates (planner.nlp.coordinates): 9 each.
+    # the raw coefficients sqp needed 155 iterations at K = 4 and hit its limit (500) at
+    # K = 5 and 8. In whitened coordinates (planner.nlp.coordinates): 9 each.
     problem = example1("unconstrained", terms=terms, samples=8 * (terms + 1) + 1)
     result = solve(problem)
     assert result.success and result.nit <= 15
