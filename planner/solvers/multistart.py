@@ -128,9 +128,6 @@ class StartTask:
             state["problem"] = state["problem"].to_dict()  # 0.4 ms for ur5
         return state
 
-    def __setstate__(self, state: dict) -> None:
-        self.__dict__.update(state)
-
 
 @lru_cache(maxsize=8)
 def _problem_of(text: str) -> Problem:
