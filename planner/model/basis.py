@@ -119,6 +119,22 @@ def basis_stack(s: np.ndarray, fourier_terms: int, orders: int) -> list[np.ndarr
     return [_basis(s, fourier_terms, m, trig) for m in range(orders)]
 
 
+@lru_cache(maxsize=32)
+def uniform_basis_stack(points: int, fourier_terms: int, orders: int) -> tuple[np.ndarray, ...]:
+    """:func:`basis_stack` on ``points`` equally spaced s in [0, 1], read-only and remembered.
+
+    The sample and check grids of every NLP are such grids, and a solve builds a new NLP
+    (each K of terms="auto", each start, each certification round): rebuilding the dense
+    grid's matrices took 1.5 ms a solve on Example 1, about a tenth of a warm solve. A
+    pure function of its arguments, so remembering it changes no number (32 entries of at
+    most a few MB).
+    """
+    out = tuple(basis_stack(np.linspace(0.0, 1.0, points), fourier_terms, orders))
+    for b in out:
+        b.setflags(write=False)
+    return out
+
+
 @dataclass(frozen=True)
 class Trajectory:
     """Closed-form joint trajectory: boundary states plus Fourier coefficients.

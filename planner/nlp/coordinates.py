@@ -43,6 +43,7 @@ class Whitening:
     n: int
     free_time: bool
     _kept: dict = field(default_factory=dict, repr=False, compare=False)
+    _last: dict = field(default_factory=dict, repr=False, compare=False)  # the last u() call: u bytes -> x
 
     @classmethod
     def of(cls, nlp: NLP) -> Whitening:
@@ -71,12 +72,17 @@ class Whitening:
         return self.Wz.shape[0]
 
     def x(self, u: np.ndarray) -> np.ndarray:
-        """Decision vector x of whitened coordinates u."""
+        """Decision vector x of whitened coordinates u (exactly the x of the last :meth:`u`, given its u)."""
+        last = self._last.get("u")
+        if last is not None and last[0] == np.asarray(u, dtype=float).tobytes():
+            return last[1].copy()  # W (W^-1 x) = x without rounding: the solver starts at the caller's x
         return self._apply(u, self.Wz)
 
     def u(self, x: np.ndarray) -> np.ndarray:
         """Whitened coordinates u of decision vector x."""
-        return self._apply(x, self.Wz_inv)
+        u = self._apply(x, self.Wz_inv)
+        self._last["u"] = (u.tobytes(), np.array(x, dtype=float))
+        return u
 
     def _apply(self, v: np.ndarray, M: np.ndarray) -> np.ndarray:
         v = np.asarray(v, dtype=float)

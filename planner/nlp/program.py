@@ -25,10 +25,11 @@ from planner.dynamics.inverse import (
     simpson_weights,
 )
 from planner.dynamics.kinematics import IKResult, inverse_kinematics
-from planner.model.basis import MAX_ORDER, Trajectory, basis_matrices, basis_stack
+from planner.model.basis import MAX_ORDER, Trajectory, basis_matrices, basis_stack, uniform_basis_stack
 from planner.model.problem import Problem
 
 QUANTITIES = ("q", "qd", "qdd", "qddd")
+UNIFORM_GRIDS = ("samples", "dense")  # equally spaced on [0, 1]: their bases are shared
 
 
 def event_instants(problem: Problem) -> np.ndarray:
@@ -304,7 +305,12 @@ class NLP:
         """The basis matrices of every order on ``grid``, built on first use."""
         bases = self._bases.get(grid)
         if bases is None:
-            bases = self._bases[grid] = basis_stack(self._grids[grid], self.fourier_terms, MAX_ORDER + 1)
+            s, orders = self._grids[grid], MAX_ORDER + 1
+            if grid in UNIFORM_GRIDS:  # linspace(0, 1, N): shared by every NLP (see uniform_basis_stack)
+                bases = list(uniform_basis_stack(s.size, self.fourier_terms, orders))
+            else:
+                bases = basis_stack(s, self.fourier_terms, orders)
+            self._bases[grid] = bases
         return bases
 
     def _free_maps(self, grid: str, bases: list[np.ndarray], T: float) -> list[np.ndarray]:

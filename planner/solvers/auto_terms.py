@@ -34,7 +34,7 @@ from planner.nlp.program import NLP
 
 DEFAULT_MAX_TERMS = 8
 DEFAULT_TERMS_TOL = 1e-4
-SEARCH_TOL = 1e-7  # sqp's tol while searching: J to ~1e-7 relative, far below DEFAULT_TERMS_TOL
+SEARCH_TOL = 1e-6  # sqp's tol while searching: J to ~1e-6 relative (2e-7 seen), 100x below DEFAULT_TERMS_TOL
 
 SolveOne = Callable[..., Result]  # solve_one(problem, x0=None, **options) -> Result
 
@@ -100,7 +100,7 @@ def solve_auto_terms(
     nit = nfev = 0
     elapsed = 0.0
     # With sqp's default tolerance, the K compared are solved to SEARCH_TOL and the one kept is
-    # then polished at the default (Example 1: 41 -> 32 + 4 iterations, the same J to 1e-11).
+    # then polished at the default (Example 1: 41 -> 27 + 4 iterations, the same J to 2e-11).
     polish = options.get("method", "sqp") == "sqp" and options.get("tol") is None
     searching = dict(options, tol=SEARCH_TOL) if polish else options
     for K in range(1, top + 1):

@@ -69,6 +69,12 @@ class Step:
     lam_eq: np.ndarray
 
 
+def _forward(L: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """L^-1 B for lower-triangular L (no finiteness scan: the core checks H and grad, and a
+    non-finite row only makes the QP fail, which the core handles)."""
+    return solve_triangular(L, B, lower=True, check_finite=False)
+
+
 def violation(g: np.ndarray, h: np.ndarray) -> float:
     """Worst violation: max(0, -min g, max |h|)."""
     worst = 0.0
@@ -103,13 +109,13 @@ class Subproblem:
         n, m, ne = p.x.size, p.g.size, p.h.size
         failed = Step(np.zeros(n), 0.0, False, np.empty(0, dtype=int), np.empty(0), np.empty(0))
         try:
-            L = cholesky(Hk, lower=True)
+            L = cholesky(Hk, lower=True, check_finite=False)  # the core checks H and grad
         except np.linalg.LinAlgError:
             return failed
-        gw = solve_triangular(L, p.grad, lower=True)
+        gw = _forward(L, p.grad)
         bounded = np.flatnonzero(np.isfinite(lo) | np.isfinite(hi))
-        Wb = solve_triangular(L, np.eye(n)[:, bounded], lower=True).T if bounded.size else None
-        Jhw = solve_triangular(L, p.Jh.T, lower=True).T if ne else None
+        Wb = _forward(L, np.eye(n)[:, bounded]).T if bounded.size else None
+        Jhw = _forward(L, p.Jh.T).T if ne else None
         rows = np.empty(0, dtype=int)
         if m:  # the rows active last time plus the most violated ones now
             violated = np.flatnonzero(p.g < 0)
@@ -122,11 +128,11 @@ class Subproblem:
             if rows.size == 0 and ne == 0 and bounded.size == 0:
                 u, v, z, ok = -gw, 0.0, np.empty(0), True
             else:
-                Jw = solve_triangular(L, p.J[rows].T, lower=True).T if rows.size else np.zeros((0, n))
+                Jw = _forward(L, p.J[rows].T).T if rows.size else np.zeros((0, n))
                 u, v, z, ok = self._qp(p, gw, Jw, Jhw, Wb, bounded, rho, lo, hi, rows)
             if not ok:
                 return failed
-            d = solve_triangular(L.T, u, lower=False)
+            d = solve_triangular(L.T, u, lower=False, check_finite=False)  # back substitution
             if not m:
                 break
             lin_all = p.g + p.J @ d + v
