@@ -61,8 +61,8 @@ def violations(nlp: NLP, x: np.ndarray, constraints: list, equalities: list = ()
     The dense check: inequality constraints on the check grid (:func:`check_samples`),
     equalities at their instants.
     """
-    dense = check_samples(nlp, x, constraints)
     out = []
+    dense = check_samples(nlp, x, constraints) if constraints else None
     for c in constraints:
         worst = c.worst(dense)
         if worst < -c.tolerance:
@@ -83,7 +83,7 @@ def ranked(nlp: NLP, x: np.ndarray, constraints: list, equalities: list = ()) ->
 
 def margins(nlp: NLP, x: np.ndarray, constraints: list, equalities: list = ()) -> dict[str, float]:
     """Worst margin of every constraint on the check grid; an equality's is minus its largest error."""
-    dense = check_samples(nlp, x, constraints)
+    dense = check_samples(nlp, x, constraints) if constraints else None
     out = {c.name: c.worst(dense) for c in constraints}
     if equalities:
         events = nlp.evaluate(x, derivatives=False, grid="events", dynamics=False)
@@ -144,7 +144,7 @@ def refined(
         # that fails, the next round (maxiter is per round). Any other failure ends here.
         if res.status not in (Status.SUCCESS, Status.MAX_ITERATIONS):
             break
-        dense = check_samples(nlp, x, constraints)
+        dense = check_samples(nlp, x, constraints) if constraints else None
         if round_ == ctx.options.refine or all(c.worst(dense) >= -c.tolerance for c in constraints):
             break  # certified, or no round left to use new points in
         # A column violated once keeps all its rows from now on: a degenerate cost (wrists
