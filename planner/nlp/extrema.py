@@ -51,10 +51,13 @@ def _kinematic_extrema(nlp: NLP, x: np.ndarray, c: PathConstraint, s: np.ndarray
     order = c.kinematic_order + 1
     Y = nlp.trajectory(x).coefficients()[:, joints]  # (6 + 2K, J); the 1/T^m scale keeps signs
     K = nlp.fourier_terms
-    d = basis_matrices(s, K, order) @ Y
+    if s is nlp.dense_grid:  # the check grid's matrices are shared by every NLP of the problem
+        bases = nlp.uniform_basis("dense")
+        d, slope = bases[order] @ Y, bases[order + 1] @ Y
+    else:
+        d, slope = basis_matrices(s, K, order) @ Y, basis_matrices(s, K, order + 1) @ Y
     # Where the derivative is zero at a grid point (a boundary velocity at rest), its sign on
-    # either side is its slope's: a root just after a resting start is not missed.
-    slope = basis_matrices(s, K, order + 1) @ Y
+    # either side is its slope's (``slope``): a root just after a resting start is not missed.
     zero = np.abs(d) <= 1e-12 * np.maximum(np.abs(d).max(axis=0), 1e-300)[None, :]
     after, before = np.where(zero, slope, d), np.where(zero, -slope, d)
     rows, cols = np.nonzero(after[:-1] * before[1:] < 0.0)  # one root in each bracket (s_r, s_r+1)
@@ -72,19 +75,21 @@ def _kinematic_extrema(nlp: NLP, x: np.ndarray, c: PathConstraint, s: np.ndarray
 
 
 def _candidates(m: np.ndarray, tolerance: float) -> tuple[np.ndarray, np.ndarray]:
-    """(rows, columns) of the grid's local minima of each column that could hide its worst value.
+    """(rows, columns) of the grid's local minima that could hide the constraint's worst value or a violation.
 
     Between two grid points a smooth margin can fall below the lower of them by at most
     about h^2 max|f''| / 8, i.e. an eighth of its largest second difference; minima within
-    DIP_SAFETY times that of the column's minimum (or of -tolerance) are searched.
+    DIP_SAFETY times that of the whole matrix's minimum (or of -tolerance, when that is
+    higher) are searched. A column whose grid values stay further above can be neither
+    the worst nor violated, so it is not searched (a torque column far from its limit).
     """
     pad = np.full((1, m.shape[1]), np.inf)
     padded = np.vstack([pad, m, pad])
     local = (m <= padded[:-2]) & (m <= padded[2:])
     dip = np.abs(np.diff(m, 2, axis=0)).max(axis=0) / 8.0 if m.shape[0] > 2 else np.zeros(m.shape[1])
     reach = DIP_SAFETY * dip + 1e-12
-    level = np.maximum(m.min(axis=0), np.minimum(-tolerance, m.max(axis=0)))
-    return np.nonzero(local & (m <= level[None, :] + reach[None, :]))
+    level = max(float(m.min()), -tolerance)
+    return np.nonzero(local & (m <= level + reach[None, :]))
 
 
 def _searched_minima(nlp: NLP, x: np.ndarray, c: PathConstraint, dense: Samples) -> np.ndarray:

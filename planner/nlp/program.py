@@ -25,7 +25,14 @@ from planner.dynamics.inverse import (
     simpson_weights,
 )
 from planner.dynamics.kinematics import IKResult, inverse_kinematics
-from planner.model.basis import MAX_ORDER, Trajectory, basis_matrices, basis_stack, uniform_basis_stack
+from planner.model.basis import (
+    CHECK_ORDER,
+    MAX_ORDER,
+    Trajectory,
+    basis_matrices,
+    basis_stack,
+    uniform_basis_stack,
+)
 from planner.model.problem import Problem
 
 QUANTITIES = ("q", "qd", "qdd", "qddd")
@@ -307,11 +314,15 @@ class NLP:
         if bases is None:
             s, orders = self._grids[grid], MAX_ORDER + 1
             if grid in UNIFORM_GRIDS:  # linspace(0, 1, N): shared by every NLP (see uniform_basis_stack)
-                bases = list(uniform_basis_stack(s.size, self.fourier_terms, orders))
+                bases = list(self.uniform_basis(grid)[:orders])
             else:
                 bases = basis_stack(s, self.fourier_terms, orders)
             self._bases[grid] = bases
         return bases
+
+    def uniform_basis(self, grid: str) -> tuple[np.ndarray, ...]:
+        """Basis matrices of orders 0..CHECK_ORDER on the "samples" or "dense" grid (read-only, shared)."""
+        return uniform_basis_stack(self._grids[grid].size, self.fourier_terms, CHECK_ORDER + 1)
 
     def _free_maps(self, grid: str, bases: list[np.ndarray], T: float) -> list[np.ndarray]:
         """bases[m] @ E / T^m per order: E maps one joint's free variables z_i to its column y_i.
