@@ -43,7 +43,7 @@ class Whitening:
     n: int
     free_time: bool
     _kept: dict = field(default_factory=dict, repr=False, compare=False)
-    _last: dict = field(default_factory=dict, repr=False, compare=False)  # the last u() call: u bytes -> x
+    _last: dict = field(default_factory=dict, repr=False, compare=False)  # last u() and samples() calls
 
     @classmethod
     def of(cls, nlp: NLP) -> Whitening:
@@ -105,8 +105,12 @@ class Whitening:
         """``smp`` with every Jacobian with respect to u (values unchanged).
 
         Read-only Jacobians (the kinematic ones at a fixed final time, shared by every
-        evaluation on a grid) are transformed once and remembered.
+        evaluation on a grid) are transformed once and remembered, and so is the last
+        ``smp`` (the cost and the rows at one x read the same evaluation).
         """
+        last = self._last.get("samples")
+        if last is not None and last[0] is smp:
+            return last[1]
         values = {f.name: getattr(smp, f.name) for f in fields(Samples)}
         for name in JACOBIANS:
             J = values[name]
@@ -121,4 +125,6 @@ class Whitening:
                 moved.setflags(write=False)
                 kept = self._kept[id(J)] = (J, moved)
             values[name] = kept[1]
-        return Samples(**values)
+        out = Samples(**values)
+        self._last["samples"] = (smp, out)
+        return out

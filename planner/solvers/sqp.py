@@ -100,8 +100,6 @@ def scaled_rows(nlp: NLP, constraints: list, whitening: Whitening | None = None)
         if k in kept:
             return kept[k]
         J = (c.jacobian(smp).reshape(-1, c.columns, nx) / s[None, :, None]).reshape(-1, nx)
-        if whitening is not None:
-            J = whitening.columns(J)
         if constant[k]:
             kept[k] = J
         return J
@@ -114,6 +112,8 @@ def scaled_rows(nlp: NLP, constraints: list, whitening: Whitening | None = None)
         )
         if not jac:
             return g, None
+        if whitening is not None:  # every row's Jacobian is linear in the samples': J W from theirs
+            smp = whitening.samples(smp)
         J = [scaled_jacobian(k, c, s, smp) for k, (c, s) in enumerate(zip(constraints, scales))]
         return g, np.vstack(J)
 
@@ -190,7 +190,9 @@ def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
         return c.weight * unit_curvature[0]  # = c.gauss_newton(nlp, smp), bit for bit
 
     def derivatives(u: np.ndarray):
-        smp = W.samples(nlp.on_samples(nlp.evaluate(W.x(u), grid="constraints")))
+        # Whitened on the constraints grid, then cut to the samples: the rows' Jacobians at
+        # this x are read from the same whitened evaluation (see scaled_rows).
+        smp = nlp.on_samples(W.samples(nlp.evaluate(W.x(u), grid="constraints")))
         f = scale * sum(c.value(nlp, smp) for c in costs)
         grad = scale * sum(c.gradient(nlp, smp) for c in costs)
         return f, grad, scale * sum(curvature(c, smp) for c in costs)
