@@ -61,6 +61,14 @@ def with_one_more_term(problem: Problem, result: Result) -> np.ndarray:
     return NLP(problem).pack(grown)
 
 
+def predicted_decrease(decreases: list[float]) -> float:
+    """The next relative decrease of J if the last two decay geometrically (at most the last)."""
+    a, b = decreases[-2], decreases[-1]
+    if not (a > 0 and b > 0):
+        return b
+    return b * min(b / a, 1.0)
+
+
 def solve_auto_terms(
     problem: Problem,
     solve_one: SolveOne,
@@ -101,12 +109,19 @@ def solve_auto_terms(
     elapsed = 0.0
     # With sqp's default tolerance, the K compared are solved to SEARCH_TOL and the one kept is
     # then polished at the default (Example 1: 41 -> 27 + 4 iterations, the same J to 2e-11).
+    # A K that J's geometric decay predicts to be the last is solved at the default directly,
+    # and needs no polish when it is (Example 1: K = 7 from the decreases at K = 5 and 6).
     polish = options.get("method", "sqp") == "sqp" and options.get("tol") is None
     searching = dict(options, tol=SEARCH_TOL) if polish else options
+    decreases: list[float] = []
+    tight: set[int] = set()  # the K solved at the default tolerance
     for K in range(1, top + 1):
         pk = replace(problem, terms=K)
         start = x0 if previous is None else with_one_more_term(pk, previous)
-        res = solve_one(pk, x0=start, **searching)
+        last = polish and len(decreases) >= 2 and predicted_decrease(decreases) < auto.tol
+        res = solve_one(pk, x0=start, **(options if last or not polish else searching))
+        if last:
+            tight.add(K)
         rows.append(TermsStep(K, float(res.cost), str(res.status), float(res.solve_time_s)))
         nit, nfev, elapsed = nit + res.nit, nfev + res.nfev, elapsed + res.solve_time_s
         first = res if first is None else first
@@ -117,13 +132,14 @@ def solve_auto_terms(
             best = res
         if previous is not None:
             decrease = (previous.cost - res.cost) / max(abs(previous.cost), 1e-300)
+            decreases.append(decrease)
             if decrease < auto.tol:
                 reason = f"J fell by {decrease:.2g} (relative) from K = {K - 1} to {K}, below {auto.tol:g}"
                 break
         previous = res
     chosen = best if best is not None else first
     K = chosen.trajectory.fourier_terms
-    if polish and chosen.success:
+    if polish and chosen.success and K not in tight:
         tight = solve_one(replace(problem, terms=K), x0=chosen, **options)
         nit, nfev, elapsed = nit + tight.nit, nfev + tight.nfev, elapsed + tight.solve_time_s
         if tight.success and tight.cost <= chosen.cost + 1e-9 * abs(chosen.cost):

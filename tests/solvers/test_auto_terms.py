@@ -9,7 +9,7 @@ from planner import InvalidInputError, solve
 from planner.io import load_result
 from planner.model.paper import example1
 from planner.nlp.program import NLP
-from planner.solvers.auto_terms import AutoTerms, with_one_more_term
+from planner.solvers.auto_terms import AutoTerms, predicted_decrease, with_one_more_term
 
 TRUE_OPTIMUM = 96.90  # Example 1, unconstrained: K = 8 on 101 samples (issue 11), CasADi collocation agrees
 
@@ -47,6 +47,23 @@ def test_the_search_stops_once_the_relative_decrease_is_below_tol(auto101):
     capped = solve(example1("unconstrained"), terms="auto", max_terms=3, terms_tol=0.0)
     assert [r.terms for r in capped.cost_by_terms] == [1, 2, 3]
     assert capped.trajectory.fourier_terms == 3
+
+
+def test_the_plan_kept_is_converged_to_the_default_tolerance(auto101):
+    # The K compared are solved loosely (SEARCH_TOL); the one kept is polished, or solved at the
+    # default tolerance directly when J's decay predicted it to be the last (K = 7 here): either
+    # way a default solve from it finds nothing left to gain beyond that tolerance.
+    K = auto101.trajectory.fourier_terms
+    again = solve(example1("unconstrained", terms=K), x0=auto101)
+    assert again.success
+    assert again.cost == pytest.approx(auto101.cost, rel=1e-9)
+    assert again.nit <= 3
+
+
+def test_the_next_decrease_is_extrapolated_geometrically():
+    assert predicted_decrease([4e-3, 1e-3]) == pytest.approx(2.5e-4)
+    assert predicted_decrease([1e-3, 2e-3]) == pytest.approx(2e-3)  # a slower decay: no less than the last
+    assert predicted_decrease([0.0, 1e-3]) == pytest.approx(1e-3)
 
 
 def test_one_more_term_keeps_the_trajectory_and_frees_every_coefficient(auto101):
