@@ -181,7 +181,7 @@ def _solve(problem: Problem, options: Options, x0, start: float) -> Result:
     scale = 1.0 / initial_cost if initial_cost > 1e-12 else 1.0
     deadline = None if options.time_limit is None else start + options.time_limit
     reg = sqp.regulariser(nlp, initial, costs) if options.method == "sqp" else None
-    ctx = SolveContext(costs, constraints, equalities, options, scale, guess, deadline, reg)
+    ctx = SolveContext(costs, constraints, equalities, options, scale, guess, deadline, reg, cold=x0 is None)
     unmet = None
     if nlp.free_final and not nlp.final_configuration_guess().converged:
         unmet = unmet_equalities(nlp, equalities, guess)  # IK failed: is the goal reachable at all?

@@ -39,7 +39,8 @@ class SolveContext:
     time.perf_counter() at which ``time_limit`` runs out; ``regulariser`` the sqp
     back-end's tiny extra cost term (never reported); ``iterations`` counts the
     iterations reported to the callback so far, across rounds; ``warm`` what a back-end
-    hands on to its next round (sqp: its secant model and penalty).
+    hands on to its next round (sqp: its secant model and penalty); ``cold`` whether the
+    solve starts from the problem's own initial guess (no ``x0``).
     """
 
     costs: list
@@ -52,6 +53,7 @@ class SolveContext:
     regulariser: object | None = None
     iterations: int = 0
     warm: object | None = None
+    cold: bool = False
 
 
 @dataclass

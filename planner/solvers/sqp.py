@@ -27,6 +27,18 @@ chain's least-effort motion accelerates its light distal joints hard (8 unit lin
 SHARE_MAX of the cost re-solves from there, warm, with the weight cut to SHARE_TARGET
 of that cost (:func:`lighter`); the cost returned is then within about SHARE_MAX of
 the unregularised optimum of that basin (E(x_w) - E(x*) <= w R(x*)).
+
+Approach stage (cold starts only, x0 not given): the first round is solved first with
+the regulariser APPROACH_WEIGHT x heavier, loosely (APPROACH_TOL), and the solve proper
+starts from there. The heavy stage is close to the convex least-acceleration problem, so
+it settles on the smooth motion's basin before effort's many local minima are met (a
+homotopy on the weight; in one stage, because every further stage costs iterations):
+panda (bench_solver's case) 679.518 -> 670.408 = slsqp's, 47 -> 32 iterations; 8-link
+chain 4868 -> 3490 (slsqp 3840 at its iteration limit); ur5 the same 857.6346 in 30
+iterations instead of 23; Example 1 the same J in 13 instead of 9; 20 seeded ur5 and
+panda pairs all succeed, panda's sum of costs -0.12 %, ur5's +0.003 %. A warm start
+(x0, a previous plan, the next K of terms="auto", a perturbed multi-start) keeps the
+basin it was given: no approach stage.
 """
 
 from __future__ import annotations
@@ -47,6 +59,8 @@ REGULARISER = 1e-6  # share of the scaled cost (1 at the initial guess)
 SHARE_MAX = 1e-4  # largest share of the cost the regulariser may take at a round's end point
 SHARE_TARGET = 1e-5  # its share of the cost after re-weighting (well below SHARE_MAX)
 REWEIGHTS = 4  # re-solves with a lighter regulariser, at most, per round
+APPROACH_WEIGHT = 1e5  # the approach stage's regulariser, relative to the final one (cold starts)
+APPROACH_TOL = 1e-4  # ... solved to this tolerance only: it picks the basin, the final stage converges
 STATUS = {
     "success": Status.SUCCESS,
     "max_iterations": Status.MAX_ITERATIONS,
@@ -214,8 +228,19 @@ def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
         deadline=None if ctx is None else ctx.deadline, callback=notify,
         state=None if ctx is None else ctx.warm,
     )  # fmt: skip
-    out = minimize_sqp(problem, W.u(x), settings)
-    nit, nfev = out.nit, out.nfev
+    u0, nit, nfev = W.u(x), 0, 0
+    if regularised and ctx.cold and ctx.warm is None:  # the approach stage (module docstring)
+        final = costs[-1]
+        costs[-1] = replace(final, weight=APPROACH_WEIGHT * final.weight)
+        approach = minimize_sqp(problem, u0, replace(settings, tol=APPROACH_TOL))
+        costs[-1] = final
+        nit, nfev = approach.nit, approach.nfev
+        if approach.status == "time_limit":
+            return Outcome(W.x(approach.x), status_of(approach.status), approach.message, nit, nfev)
+        if approach.status == "success":
+            u0, settings.state = approach.x, approach.state
+    out = minimize_sqp(problem, u0, settings)
+    nit, nfev = nit + out.nit, nfev + out.nfev
     for _ in range(REWEIGHTS if regularised else 0):
         if out.status != "success":
             break
