@@ -34,9 +34,9 @@ starts from there. The heavy stage is close to the convex least-acceleration pro
 it settles on the smooth motion's basin before effort's many local minima are met (a
 homotopy on the weight; in one stage, because every further stage costs iterations):
 panda (bench_solver's case) 679.518 -> 670.408 = slsqp's, 47 -> 32 iterations; 8-link
-chain 4868 -> 3490 (slsqp 3840 at its iteration limit); ur5 the same 857.6346 in 30
+chain 4868 -> 3490 (slsqp 3840 at its iteration limit); ur5 the same 857.6346 in 27
 iterations instead of 23; Example 1 the same J in 13 instead of 9; 20 seeded ur5 and
-panda pairs all succeed, panda's sum of costs -0.12 %, ur5's +0.003 %. A warm start
+panda pairs all succeed, panda's sum of costs -0.11 %, ur5's -0.02 %. A warm start
 (x0, a previous plan, the next K of terms="auto", a perturbed multi-start) keeps the
 basin it was given: no approach stage.
 """
@@ -60,7 +60,7 @@ SHARE_MAX = 1e-4  # largest share of the cost the regulariser may take at a roun
 SHARE_TARGET = 1e-5  # its share of the cost after re-weighting (well below SHARE_MAX)
 REWEIGHTS = 4  # re-solves with a lighter regulariser, at most, per round
 APPROACH_WEIGHT = 1e5  # the approach stage's regulariser, relative to the final one (cold starts)
-APPROACH_TOL = 1e-4  # ... solved to this tolerance only: it picks the basin, the final stage converges
+APPROACH_TOL = 1e-3  # ... solved to this tolerance only: it picks the basin, the final stage converges
 STATUS = {
     "success": Status.SUCCESS,
     "max_iterations": Status.MAX_ITERATIONS,
