@@ -29,7 +29,6 @@ from planner.model.basis import (
     CHECK_ORDER,
     MAX_ORDER,
     Trajectory,
-    basis_matrices,
     basis_stack,
     uniform_basis_stack,
 )
@@ -373,9 +372,9 @@ class NLP:
         traj = self.trajectory(np.asarray(x, dtype=float))
         T, Y = traj.duration, traj.coefficients()
         orders = max(orders, 3) if dynamics else max(orders, 1)
-        values = [basis_matrices(s, self.fourier_terms, m) @ Y / T**m for m in range(orders)]
+        values = [b @ Y / T**m for m, b in enumerate(basis_stack(s, self.fourier_terms, orders))]
         values += [None] * (MAX_ORDER + 1 - orders)
-        tau = inverse_dynamics(p.robot, self.data, *values[:3]) if dynamics else None
+        tau = inverse_dynamics(p.robot, self.data, *values[:3], pool=self._pool) if dynamics else None
         return Samples(s, p.t0 + T * s, T, *values, tau)
 
     def integrate(self, integrand: np.ndarray, duration: float) -> float:

@@ -42,6 +42,34 @@ DAQP_PROX = 1e-6
 DAQP_PROX_TOL = 1e-10  # its outer iterations stop there (default 1e-6: KKT residuals of 1e-6)
 
 
+class StackedRows:
+    """A row Jacobian kept as the blocks of its constraints, stacked without being copied.
+
+    The core only multiplies it by a vector and reads some of its rows; the blocks of
+    rows affine in x are built once, so copying them into one array at every evaluation
+    (6 MB on the README ur5 problem with its certification points) was the only work.
+    """
+
+    def __init__(self, blocks: list[np.ndarray]) -> None:
+        self.blocks = [np.asarray(b, dtype=float) for b in blocks]
+        self.offsets = np.cumsum([0] + [b.shape[0] for b in self.blocks])
+        self.shape = (int(self.offsets[-1]), self.blocks[0].shape[1] if self.blocks else 0)
+
+    def __matmul__(self, d: np.ndarray) -> np.ndarray:
+        return np.concatenate([b @ d for b in self.blocks]) if self.blocks else np.zeros(0)
+
+    def __getitem__(self, rows: np.ndarray) -> np.ndarray:
+        """The rows ``rows`` (integer indices) as one array, in that order."""
+        rows = np.asarray(rows, dtype=int)
+        out = np.empty((rows.size, self.shape[1]))
+        block = np.searchsorted(self.offsets, rows, side="right") - 1
+        for k, b in enumerate(self.blocks):
+            mine = block == k
+            if mine.any():
+                out[mine] = b[rows[mine] - self.offsets[k]]
+        return out
+
+
 @dataclass
 class Point:
     """A point of the SQP: cost, rows, worst violation; derivatives once evaluated."""
@@ -53,7 +81,7 @@ class Point:
     theta: float
     grad: np.ndarray | None = None
     H: np.ndarray | None = None
-    J: np.ndarray | None = None
+    J: np.ndarray | StackedRows | None = None
     Jh: np.ndarray | None = None
 
 

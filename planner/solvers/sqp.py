@@ -53,6 +53,7 @@ from planner.nlp.costs import Acceleration
 from planner.nlp.program import NLP, Samples
 from planner.solvers.common import needs_dynamics, stacked_equalities
 from planner.solvers.outcome import Options, Outcome, Round
+from planner.solvers.qp_subproblem import StackedRows
 from planner.solvers.sqp_core import Rows, SQPOptions, SQPProblem, minimize_sqp
 
 REGULARISER = 1e-6  # share of the scaled cost (1 at the initial guess)
@@ -129,7 +130,7 @@ def scaled_rows(nlp: NLP, constraints: list, whitening: Whitening | None = None)
         if whitening is not None:  # every row's Jacobian is linear in the samples': J W from theirs
             smp = whitening.samples(smp)
         J = [scaled_jacobian(k, c, s, smp) for k, (c, s) in enumerate(zip(constraints, scales))]
-        return g, np.vstack(J)
+        return g, StackedRows(J)
 
     return rows
 

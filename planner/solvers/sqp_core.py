@@ -49,14 +49,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner.solvers.qp_subproblem import Point, Step, Subproblem, violation
+from planner.solvers.qp_subproblem import Point, StackedRows, Step, Subproblem, violation
 
 RHO0 = 10.0  # initial penalty (cost scaled to about 1, rows scaled to their bound's size)
 RHO_MAX = 1e6  # beyond it the QP solvers lose accuracy (v against |u|^2 / 2)
 MU0, MU_MIN, MU_MAX = 1e-3, 1e-12, 1e8  # Levenberg damping, relative to diag(H)
 ARMIJO = 1e-4
 ALPHA_MIN = 1e-4
-Rows = Callable[[np.ndarray, bool], tuple[np.ndarray, np.ndarray | None]]
+Rows = Callable[[np.ndarray, bool], tuple[np.ndarray, np.ndarray | StackedRows | None]]
 
 
 @dataclass
