@@ -369,8 +369,7 @@ class NLP:
         """
         p = self.problem
         s = np.asarray(s, dtype=float).ravel()
-        traj = self.trajectory(np.asarray(x, dtype=float))
-        T, Y = traj.duration, traj.coefficients()
+        T, Y = self.coefficients(np.asarray(x, dtype=float))
         orders = max(orders, 3) if dynamics else max(orders, 1)
         values = [b @ Y / T**m for m, b in enumerate(basis_stack(s, self.fourier_terms, orders))]
         values += [None] * (MAX_ORDER + 1 - orders)

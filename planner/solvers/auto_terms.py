@@ -114,14 +114,14 @@ def solve_auto_terms(
     polish = options.get("method", "sqp") == "sqp" and options.get("tol") is None
     searching = dict(options, tol=SEARCH_TOL) if polish else options
     decreases: list[float] = []
-    tight: set[int] = set()  # the K solved at the default tolerance
+    converged: set[int] = set()  # the K solved at the default tolerance
     for K in range(1, top + 1):
         pk = replace(problem, terms=K)
         start = x0 if previous is None else with_one_more_term(pk, previous)
         last = polish and len(decreases) >= 2 and predicted_decrease(decreases) < auto.tol
         res = solve_one(pk, x0=start, **(options if last or not polish else searching))
         if last:
-            tight.add(K)
+            converged.add(K)
         rows.append(TermsStep(K, float(res.cost), str(res.status), float(res.solve_time_s)))
         nit, nfev, elapsed = nit + res.nit, nfev + res.nfev, elapsed + res.solve_time_s
         first = res if first is None else first
@@ -139,13 +139,13 @@ def solve_auto_terms(
         previous = res
     chosen = best if best is not None else first
     K = chosen.trajectory.fourier_terms
-    if polish and chosen.success and K not in tight:
-        tight = solve_one(replace(problem, terms=K), x0=chosen, **options)
-        nit, nfev, elapsed = nit + tight.nit, nfev + tight.nfev, elapsed + tight.solve_time_s
-        if tight.success and tight.cost <= chosen.cost + 1e-9 * abs(chosen.cost):
-            spent = rows[K - 1].solve_time_s + tight.solve_time_s
-            rows[K - 1] = TermsStep(K, float(tight.cost), str(tight.status), spent)
-            chosen = replace(tight, initial_cost=chosen.initial_cost)
+    if polish and chosen.success and K not in converged:
+        polished = solve_one(replace(problem, terms=K), x0=chosen, **options)
+        nit, nfev, elapsed = nit + polished.nit, nfev + polished.nfev, elapsed + polished.solve_time_s
+        if polished.success and polished.cost <= chosen.cost + 1e-9 * abs(chosen.cost):
+            spent = rows[K - 1].solve_time_s + polished.solve_time_s
+            rows[K - 1] = TermsStep(K, float(polished.cost), str(polished.status), spent)
+            chosen = replace(polished, initial_cost=chosen.initial_cost)
     message = f"{chosen.message}; terms=auto: K = {K} of 1..{rows[-1].terms} ({reason})"
     return replace(
         chosen,

@@ -33,7 +33,7 @@ the regulariser APPROACH_WEIGHT x heavier, loosely (APPROACH_TOL), and the solve
 starts from there. The heavy stage is close to the convex least-acceleration problem, so
 it settles on the smooth motion's basin before effort's many local minima are met (a
 homotopy on the weight; in one stage, because every further stage costs iterations):
-panda (bench_solver's case) 679.518 -> 670.408 = slsqp's, 47 -> 32 iterations; 8-link
+panda (bench_solver's case) 679.518 -> 670.408 = slsqp's, 47 -> 33 iterations; 8-link
 chain 4868 -> 3490 (slsqp 3840 at its iteration limit); ur5 the same 857.6346 in 27
 iterations instead of 23; Example 1 the same J in 13 instead of 9; 20 seeded ur5 and
 panda pairs all succeed, panda's sum of costs -0.11 %, ur5's -0.02 %. A warm start

@@ -15,8 +15,9 @@ structured secant estimate of what H misses (Dennis-Gay-Welsch update of the
 Lagrangian's curvature, sized as in NL2SOL, used when it predicted the last step
 better than H alone, eigenvalues clipped to keep B positive definite), mu a
 Levenberg damping adapted to how well the model predicted, from MU0. (MU0 picks
-the basin on non-convex cases: 1 takes panda to SLSQP's 670.41 instead of 679.52,
-but leaves the 16-link chain at its iteration limit; 1e-3 is kept.) Merit: the exact penalty
+the basin on non-convex cases: without sqp's approach stage, 1 took panda to SLSQP's
+670.41 instead of 679.52 but left the 16-link chain at its iteration limit; 1e-3 is kept,
+and the approach stage reaches 670.41.) Merit: the exact penalty
 phi = f + rho theta (theta the worst violation). rho is raised ("steering") until
 the step gets most of the least linearised violation; when no step can reduce the
 violation twice in a row, the status is "infeasible" (a local minimum of it).

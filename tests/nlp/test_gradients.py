@@ -41,6 +41,16 @@ def case(request):
     return problem, nlp, random_point(nlp, np.random.default_rng(11))
 
 
+def test_hot_path_coefficients_are_the_trajectory_s(case):
+    # NLP.coefficients builds Y without a Trajectory (the evaluations' hot path): the same
+    # numbers, bit for bit, for free final times and fixed boundary accelerations too.
+    _, nlp, x = case
+    T, Y = nlp.coefficients(x)
+    traj = nlp.trajectory(x)
+    assert traj.duration == T
+    np.testing.assert_array_equal(Y, traj.coefficients())
+
+
 def test_sample_jacobians(case):
     _, nlp, x = case
     smp = nlp.evaluate(x)
