@@ -131,10 +131,11 @@ def scheduler_client(address: str | None):
 def warm_start_plan(path: str, problem, search: dict[str, Any]):
     """The Result of ``--warm-start PATH`` for ``problem``; one line saying what differs, else.
 
-    Allowed: a plan of the same robot, the same joints (in order) and the same number of
-    Fourier terms (1 with ``--terms auto``, whose search starts at K = 1) and the same free
-    variables (free final time, end-effector goal); boundary values, tf, limits and
-    costs may differ. Not with ``--starts N`` (the starts are the cubic and seeded ones).
+    Allowed: a plan of the same robot, the same joints (in order), as many Fourier terms
+    or fewer (the missing ones start at 0; 1 with ``--terms auto``, whose search starts at
+    K = 1) and the same free variables (free final time, end-effector goal); boundary
+    values, tf, limits and costs may differ. Not with ``--starts N`` (the starts are the
+    cubic and seeded ones).
     """
     from planner.model.result import Result
     from planner.nlp.program import NLP
@@ -145,7 +146,7 @@ def warm_start_plan(path: str, problem, search: dict[str, Any]):
         )
     plan = Result.load(path)
     robot = problem.robot.source or problem.robot.name
-    allowed = "a plan of the same robot, joints and number of terms"
+    allowed = "a plan of the same robot and joints, with as many terms or fewer"
     if plan.robot != robot:
         raise InvalidInputError(f"--warm-start '{path}' is a plan for robot {plan.robot}, this problem "
                                 f"plans {robot}: give {allowed}")  # fmt: skip
@@ -156,13 +157,13 @@ def warm_start_plan(path: str, problem, search: dict[str, Any]):
         )
     terms = plan.trajectory.fourier_terms
     wanted = 1 if search.get("terms") == "auto" else problem.terms
-    if terms != wanted:
+    if terms > wanted:
         why = " (--terms auto starts at K = 1)" if search.get("terms") == "auto" else ""
         raise InvalidInputError(
             f"--warm-start '{path}' has K = {terms} Fourier terms, this problem K = {wanted}{why}: "
-            f"give --terms {terms} or a plan with {wanted} term{'s' if wanted != 1 else ''}"
+            f"give --terms {terms} or more, or a plan with at most {wanted} term{'s' if wanted != 1 else ''}"
         )
-    nx = NLP(problem).nx
+    nx = NLP(problem.with_terms(terms)).nx
     if plan.x.size != nx:
         raise InvalidInputError(
             f"--warm-start '{path}' has {plan.x.size} decision variables, this problem {nx}: the free "

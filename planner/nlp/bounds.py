@@ -78,8 +78,9 @@ class SampleBounds(PathConstraint):
     def jacobian(self, smp: Samples, active: np.ndarray | None = None) -> np.ndarray:
         """d margins / dx, (rows, nx), in the order of :meth:`margins`."""
         jac = smp.jacobian(self.quantity)[self._rows(smp, True)]
-        lo, hi = np.isfinite(self.lower), np.isfinite(self.upper)
-        full = np.concatenate([jac[:, lo], -jac[:, hi]], axis=1)  # (N, columns, nx)
+        lo, hi = np.flatnonzero(np.isfinite(self.lower)), np.flatnonzero(np.isfinite(self.upper))
+        full = jac[:, np.concatenate([lo, hi])]  # (N, columns, nx): one gather, then the upper sides' sign
+        np.negative(full[:, lo.size :], out=full[:, lo.size :])
         return full.reshape(-1, jac.shape[2]) if active is None else full[active]
 
     def screen(self, smp: Samples) -> np.ndarray:

@@ -110,8 +110,8 @@ class NLP:
         self.weights = simpson_weights(p.samples)
         self.grid = np.linspace(0.0, 1.0, p.samples)
         self.dense_grid = np.linspace(0.0, 1.0, (p.samples - 1) * p.check_factor + 1)
-        extra = np.unique(np.clip(np.asarray(extra_s, dtype=float).ravel(), 0.0, 1.0))
-        self.extra_s = np.setdiff1d(extra, self.grid)
+        extra = np.asarray(extra_s, dtype=float).ravel()
+        self.extra_s = np.setdiff1d(np.unique(np.clip(extra, 0.0, 1.0)), self.grid) if extra.size else extra
         self._grids = {"samples": self.grid, "dense": self.dense_grid}
         if self.extra_s.size:
             self._grids["constraints"] = np.union1d(self.grid, self.extra_s)

@@ -1,7 +1,8 @@
 """``terms="auto"``: add Fourier terms one at a time until J stops improving (paper, section 5).
 
 Start at K = 1; solve; append one term per joint with zero coefficients to the
-solution (the same trajectory, so the same J) and re-optimise EVERY coefficient
+solution (the same trajectory, so the same J: the K plan is the K + 1 solve's x0, which
+grows it so, its certification points kept) and re-optimise EVERY coefficient
 from there (the paper: earlier terms must not be frozen, a truncated series is
 optimal only in the mean-square sense); stop when J decreased by less than
 ``tol`` relative to the previous K, or at ``max_terms``. Each K is one ordinary
@@ -25,16 +26,18 @@ import numpy as np
 
 from planner._checks import non_negative, whole
 from planner.exceptions import InvalidInputError
-from planner.model.basis import Trajectory
 from planner.model.problem import Problem
 from planner.model.resolution import max_terms_for, min_samples
 from planner.model.result import Result
 from planner.model.search import TermsStep
-from planner.nlp.program import NLP
 
 DEFAULT_MAX_TERMS = 8
 DEFAULT_TERMS_TOL = 1e-4
-SEARCH_TOL = 1e-6  # sqp's tol while searching: J to ~1e-6 relative (2e-7 seen), 100x below DEFAULT_TERMS_TOL
+# sqp's tol while searching, relative to the terms tolerance: at 0.1 x 1e-4, Example 1's J at each K
+# is within 2e-6 (relative) of its converged value, 50x below the decrease that stops the search.
+SEARCH_FACTOR = 0.1
+
+DEFAULT_TOL = 1e-10  # sqp's default tol: nothing looser to search with below it
 
 SolveOne = Callable[..., Result]  # solve_one(problem, x0=None, **options) -> Result
 
@@ -49,16 +52,6 @@ class AutoTerms:
     def __post_init__(self) -> None:
         object.__setattr__(self, "max_terms", whole(self.max_terms, "max_terms", 1))
         object.__setattr__(self, "tol", non_negative(self.tol, "terms_tol"))
-
-
-def with_one_more_term(problem: Problem, result: Result) -> np.ndarray:
-    """Decision vector of ``problem`` (K + 1 terms) holding ``result``'s plan (K terms), new terms 0."""
-    tr = result.trajectory
-    pad = np.zeros((tr.n, problem.terms - tr.fourier_terms))
-    a = np.hstack([np.reshape(tr.a, (tr.n, tr.fourier_terms)), pad])
-    b = np.hstack([np.reshape(tr.b, (tr.n, tr.fourier_terms)), pad])
-    grown = Trajectory(tr.t0, tr.tf, tr.q0, tr.qd0, tr.qdd0, tr.qf, tr.qdf, tr.qddf, a, b)
-    return NLP(problem).pack(grown)
 
 
 def predicted_decrease(decreases: list[float]) -> float:
@@ -107,17 +100,18 @@ def solve_auto_terms(
         reason = f"samples = {problem.samples} resolve at most K = {top} (samples >= 8 (K + 1) + 1)"
     nit = nfev = 0
     elapsed = 0.0
-    # With sqp's default tolerance, the K compared are solved to SEARCH_TOL and the one kept is
-    # then polished at the default (Example 1: 41 -> 27 + 4 iterations, the same J to 2e-11).
+    # With sqp's default tolerance, the K compared are solved to SEARCH_FACTOR x tol and the one
+    # kept is then polished at the default (Example 1: 41 -> 23 + 5 iterations, the same J to 1e-10).
     # A K that J's geometric decay predicts to be the last is solved at the default directly,
     # and needs no polish when it is (Example 1: K = 7 from the decreases at K = 5 and 6).
-    polish = options.get("method", "sqp") == "sqp" and options.get("tol") is None
-    searching = dict(options, tol=SEARCH_TOL) if polish else options
+    loose = SEARCH_FACTOR * auto.tol
+    polish = options.get("method", "sqp") == "sqp" and options.get("tol") is None and loose > DEFAULT_TOL
+    searching = dict(options, tol=loose) if polish else options
     decreases: list[float] = []
     converged: set[int] = set()  # the K solved at the default tolerance
     for K in range(1, top + 1):
-        pk = replace(problem, terms=K)
-        start = x0 if previous is None else with_one_more_term(pk, previous)
+        pk = problem.with_terms(K)
+        start = x0 if previous is None else previous  # grown by one term (solve's x0)
         last = polish and len(decreases) >= 2 and predicted_decrease(decreases) < auto.tol
         res = solve_one(pk, x0=start, **(options if last or not polish else searching))
         if last:
@@ -140,7 +134,7 @@ def solve_auto_terms(
     chosen = best if best is not None else first
     K = chosen.trajectory.fourier_terms
     if polish and chosen.success and K not in converged:
-        polished = solve_one(replace(problem, terms=K), x0=chosen, **options)
+        polished = solve_one(problem.with_terms(K), x0=chosen, **options)
         nit, nfev, elapsed = nit + polished.nit, nfev + polished.nfev, elapsed + polished.solve_time_s
         if polished.success and polished.cost <= chosen.cost + 1e-9 * abs(chosen.cost):
             spent = rows[K - 1].solve_time_s + polished.solve_time_s

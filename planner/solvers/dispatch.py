@@ -32,6 +32,7 @@ import numpy as np
 
 from planner._checks import choice, positive_number, whole
 from planner.exceptions import InvalidInputError
+from planner.model.basis import Trajectory
 from planner.model.problem import Problem
 from planner.model.result import Result, Status
 from planner.nlp.assembly import problem_constraints, problem_costs, problem_equalities
@@ -82,8 +83,9 @@ def solve(
         maxiter: iteration limit per round (default: sqp and slsqp 500, Nelder-Mead 20000).
         tol: convergence tolerance on the scaled cost (default: sqp 1e-10 on the model
             decrease, slsqp 1e-12, Nelder-Mead 1e-10).
-        x0: initial decision vector, or a previous Result for the same robot, joints and
-            number of Fourier terms (warm start: its dense-check points are kept too);
+        x0: initial decision vector, or a previous Result for the same robot and joints with
+            as many Fourier terms or fewer (warm start; missing terms start at 0; its
+            dense-check points are kept too);
             default the cubic polynomial trajectory (ending at the inverse-kinematics
             solution for an end-effector goal).
         refine: at most this many rounds of dense-grid refinement.
@@ -206,16 +208,27 @@ def warm_start(problem: Problem, nlp: NLP, x0: object) -> np.ndarray:
             f"x0 is a plan for {x0.robot} ({', '.join(x0.joints)}); "
             f"this problem plans {robot} ({', '.join(problem.robot.joints)})"
         )
-    terms = np.asarray(x0.trajectory.a).reshape(len(x0.joints), -1).shape[1]
-    if terms != problem.terms:
-        raise InvalidInputError(f"x0 is a plan with {terms} Fourier terms; this problem has {problem.terms}")
-    x = np.asarray(x0.x, dtype=float)
-    if x.shape != (nlp.nx,):
+    tr = x0.trajectory
+    terms = tr.fourier_terms
+    if terms > problem.terms:
         raise InvalidInputError(
-            f"x0's plan has {x.size} decision variables, this problem {nlp.nx} (other free "
-            "boundary accelerations, final configuration or final time)"
+            f"x0 is a plan with {terms} Fourier terms; this problem has {problem.terms} (a plan with "
+            "as many terms or fewer can start it)"
         )
-    return x
+    x = np.asarray(x0.x, dtype=float)
+    expected = nlp.nx - 2 * tr.n * (problem.terms - terms)
+    if x.shape != (expected,):
+        raise InvalidInputError(
+            f"x0's plan has {x.size} decision variables, this problem {expected} at {terms} terms (other "
+            "free boundary accelerations, final configuration or final time)"
+        )
+    if terms == problem.terms:
+        return x
+    # Fewer terms: the same motion, its new terms at 0 (terms="auto" grows each K's plan so).
+    pad = np.zeros((tr.n, problem.terms - terms))
+    a = np.hstack([np.reshape(tr.a, (tr.n, terms)), pad])
+    b = np.hstack([np.reshape(tr.b, (tr.n, terms)), pad])
+    return nlp.pack(Trajectory(tr.t0, tr.tf, tr.q0, tr.qd0, tr.qdd0, tr.qf, tr.qdf, tr.qddf, a, b))
 
 
 def initial_guess(problem: Problem) -> Result:

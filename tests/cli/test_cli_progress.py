@@ -155,12 +155,23 @@ def test_warm_start_from_the_plan_converges_at_once_to_the_same_cost(capsys, pla
     assert doc["iterations"] < cold.nit
 
 
+def test_warm_start_from_a_plan_with_fewer_terms_starts_at_its_motion(capsys, plan_file):
+    """A K = 2 plan starts a K = 3 solve: the same motion (new terms 0), then better."""
+    code, out, _ = _run(capsys, *EXAMPLE1, "--warm-start", plan_file, "--terms", "3", "--json")
+    doc = json.loads(out)
+    cold = load_result(plan_file)
+    assert code == 0 and doc["status"] == "success"
+    assert doc["initial_cost"] == pytest.approx(cold.cost, rel=1e-12)  # the same trajectory, dense-integrated
+    assert doc["cost"] < cold.cost - 0.1  # Example 1: K = 3 is 97.15, K = 2 97.49
+
+
 @pytest.mark.parametrize(
     ("extra", "text"),
     [
         (
-            ("--terms", "3"),
-            "has K = 2 Fourier terms, this problem K = 3: give --terms 2 or a plan with 3 terms",
+            ("--terms", "1"),
+            "has K = 2 Fourier terms, this problem K = 1: give --terms 2 or more, or a plan with at most "
+            "1 term",
         ),
         (("--terms", "auto"), "this problem K = 1 (--terms auto starts at K = 1)"),
         (("--tf-max", "2"), "has 12 decision variables, this problem 13: the free final time"),

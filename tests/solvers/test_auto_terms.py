@@ -9,7 +9,8 @@ from planner import InvalidInputError, solve
 from planner.io import load_result
 from planner.model.paper import example1
 from planner.nlp.program import NLP
-from planner.solvers.auto_terms import AutoTerms, predicted_decrease, with_one_more_term
+from planner.solvers.auto_terms import AutoTerms, predicted_decrease
+from planner.solvers.dispatch import warm_start
 
 TRUE_OPTIMUM = 96.90  # Example 1, unconstrained: K = 8 on 101 samples (issue 11), CasADi collocation agrees
 
@@ -50,8 +51,8 @@ def test_the_search_stops_once_the_relative_decrease_is_below_tol(auto101):
 
 
 def test_the_plan_kept_is_converged_to_the_default_tolerance(auto101):
-    # The K compared are solved loosely (SEARCH_TOL); the one kept is polished, or solved at the
-    # default tolerance directly when J's decay predicted it to be the last (K = 7 here): either
+    # The K compared are solved loosely (SEARCH_FACTOR x terms_tol); the one kept is polished, or
+    # solved at the default tolerance directly when J's decay predicted it to be the last (K = 7 here): either
     # way a default solve from it finds nothing left to gain beyond that tolerance.
     K = auto101.trajectory.fourier_terms
     again = solve(example1("unconstrained", terms=K), x0=auto101)
@@ -68,13 +69,14 @@ def test_the_next_decrease_is_extrapolated_geometrically():
 
 def test_one_more_term_keeps_the_trajectory_and_frees_every_coefficient(auto101):
     problem = example1("unconstrained", terms=auto101.trajectory.fourier_terms + 1)
-    x = with_one_more_term(problem, auto101)
     nlp = NLP(problem)
+    x = warm_start(problem, nlp, auto101)  # a plan with one term fewer starts the solve
     tr = nlp.trajectory(x)
     t = np.linspace(0.0, 1.0, 57)
     np.testing.assert_allclose(tr(t), auto101.trajectory(t), atol=1e-12)
     np.testing.assert_array_equal(tr.a[:, -1], 0.0)
-    again = solve(problem, x0=x)
+    again = solve(problem, x0=auto101)
+    assert again.initial_cost == pytest.approx(auto101.cost, rel=1e-12)
     # Re-optimising all coefficients from there moves the earlier ones too (they are not frozen).
     assert np.abs(again.trajectory.a[:, :-1] - auto101.trajectory.a).max() > 1e-6
     # The solver's objective (the cost on the samples) does not rise; the reported cost (dense
