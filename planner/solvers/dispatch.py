@@ -84,8 +84,8 @@ def solve(
         tol: convergence tolerance on the scaled cost (default: sqp 1e-10 on the model
             decrease, slsqp 1e-12, Nelder-Mead 1e-10).
         x0: initial decision vector, or a previous Result for the same robot and joints with
-            as many Fourier terms or fewer (warm start; missing terms start at 0; its
-            dense-check points are kept too);
+            as many Fourier terms or fewer (warm start; missing terms start at 0; with the
+            same terms and samples its dense-check points are kept too);
             default the cubic polynomial trajectory (ending at the inverse-kinematics
             solution for an end-effector goal).
         refine: at most this many rounds of dense-grid refinement.
@@ -171,7 +171,8 @@ def _solve(problem: Problem, options: Options, x0, start: float) -> Result:
     constraints = problem_constraints(problem)
     equalities = problem_equalities(problem)
     guess = nlp.initial_guess() if x0 is None else warm_start(problem, nlp, x0)
-    if isinstance(x0, Result) and x0.extra.get("samples", problem.samples) == problem.samples:
+    same_grid = isinstance(x0, Result) and x0.extra.get("samples", problem.samples) == problem.samples
+    if same_grid and x0.trajectory.fourier_terms == problem.terms:  # points found for another K would pile up
         points = np.asarray(x0.extra.get("constraint_points", ()), dtype=float)
         if points.size:  # the previous plan's certification points: no need to find them again
             nlp = nlp.with_extra_points(points)
