@@ -14,10 +14,13 @@ local worker processes with this process working too, or Dask): start 0 first
 (here, while the worker processes boot), then the others with an iteration budget
 of ``BUDGET_FACTOR`` x start 0's iterations (:func:`start_budget`); a start the
 budget stopped is finished with the full limit if it is already cheaper than the
-best plan (:func:`_resume`), else its row says "max_iterations". Outcomes come back
-in start order, every decision is taken on all of them at once, so the plan kept -
-the cheapest that succeeded, the lowest index on a tie - is the same for a given
-seed whatever the number of workers.
+best plan (:func:`_resume`), else its row says "max_iterations". While start 0 runs,
+the other workers run starts 1, 2, ... with the full limit (:func:`_ahead`): one that
+needed fewer iterations than the budget is the very run the budget gives (the limit
+only stops a loop), the others run again with the budget. Outcomes come back in start
+order, every decision is taken on all of them at once, so the plan kept - the cheapest
+that succeeded, the lowest index on a tie - is the same for a given seed whatever the
+number of workers.
 """
 
 from __future__ import annotations
@@ -47,6 +50,7 @@ GRID_POINTS = 201  # where a perturbed start's kinematic limits are checked
 BUDGET_FACTOR = 2  # a perturbed start gets this many times the cubic start's iterations ...
 MIN_BUDGET = 20  # ... and at least this many
 LIMIT_FLOOR = 500  # default maxiter of sqp, slsqp, trust-constr (Nelder-Mead: more): never raise a limit
+ITERATION_LIMITED = frozenset({"sqp", "slsqp", "trust-constr"})  # maxiter only stops their loops
 
 
 def check_starts(starts: object) -> int:
@@ -159,6 +163,24 @@ def start_budget(first: Outcome, options: dict) -> int | None:
     return budget if budget < (options.get("maxiter") or LIMIT_FLOOR) else None
 
 
+def _ahead(executor: Executor, options: dict, auto: AutoTerms | None) -> int:
+    """How many starts after start 0 run with it, on the other workers, before the budget is known.
+
+    With ``auto`` there is no budget: every start runs at once. Nelder-Mead's limit also
+    caps evaluations (a run under the budget's iterations may not be the budgeted run).
+    """
+    if auto is not None:
+        return -1  # all of them
+    if options.get("method", "sqp") not in ITERATION_LIMITED:
+        return 0
+    return executor.workers - 1
+
+
+def _budgeted(first: list[Outcome], budget: int | None) -> list[bool]:
+    """Which starts run ahead of the budget are what the budget gives: fewer iterations than it."""
+    return [budget is None or (o.ok and int(o.value.nit) < budget) for o in first]
+
+
 def _resume(executor: Executor, outcomes: list[Outcome], budget: int | None, cubic: StartTask) -> int:
     """Finish, with the full limit, every start the budget stopped that is cheaper than the best plan.
 
@@ -216,11 +238,18 @@ def solve_multistart(
     tasks = [StartTask(problem, x0, solve_one, auto, options) for x0 in start_vectors(base, n, seed)]
     clock = time.perf_counter()
     with executor:
-        outcomes = executor.run(run_start, tasks[:1])  # the cubic start first (here, as the pool boots)
+        ahead = _ahead(executor, options, auto)
+        head = len(tasks) if ahead < 0 else 1 + ahead
+        outcomes = executor.run(run_start, tasks[:head])  # the cubic start here, others meanwhile
         budget = start_budget(outcomes[0], options) if auto is None else None
         capped = dict(options, maxiter=budget) if budget else options
-        rest = executor.run(run_start, [replace(t, options=capped) for t in tasks[1:]])
-        outcomes += [replace(o, index=o.index + 1) for o in rest]
+        again = [i for i, kept in enumerate(_budgeted(outcomes[1:], budget), start=1) if not kept]
+        todo = again + list(range(head, len(tasks)))
+        rest = executor.run(run_start, [replace(tasks[i], options=capped) for i in todo])
+        outcomes += [None] * (len(tasks) - head)
+        for o in rest:
+            outcomes[todo[o.index]] = replace(o, index=todo[o.index])
+        stopped = sum(1 for o in outcomes[1:] if o.ok and o.value.status == Status.MAX_ITERATIONS)
         resumed = _resume(executor, outcomes, budget, tasks[0])
     wall = time.perf_counter() - clock
     rows = []
@@ -243,7 +272,6 @@ def solve_multistart(
     ok = sum(1 for r in rows if r.status == "success")
     note = f"best of {n} starts: start {best.index} ({ok} succeeded, seed {seed})"
     if budget:
-        stopped = sum(1 for o in rest if o.ok and o.value.status == Status.MAX_ITERATIONS)
         note += (
             f"; the other starts' budget: {budget} iterations ({BUDGET_FACTOR} x the cubic start's, "
             f"at least {MIN_BUDGET}), {stopped} stopped there, {resumed} of them resumed"

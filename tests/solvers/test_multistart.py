@@ -107,9 +107,11 @@ def fine(arm):
 
 def test_a_slow_start_stops_at_the_budget_for_any_number_of_workers(fine):
     one = solve(fine, starts=11, seed=0, workers=1)
-    two = solve(fine, starts=11, seed=0, workers=2)
-    assert [(s.cost, s.status) for s in one.starts] == [(s.cost, s.status) for s in two.starts]
-    np.testing.assert_array_equal(one.x, two.x)
+    two = solve(fine, starts=11, seed=0, workers=2)  # start 1 runs beside the cubic, before the budget
+    three = solve(fine, starts=11, seed=0, workers=3)  # starts 1 and 2 do
+    for other in (two, three):
+        assert [(s.cost, s.status) for s in one.starts] == [(s.cost, s.status) for s in other.starts]
+        np.testing.assert_array_equal(one.x, other.x)
     assert one.starts[0].cost == pytest.approx(81.08, abs=0.01)
     assert one.cost == pytest.approx(25.81, abs=0.01)  # starts 2 and 9: not touched by the budget
     # The budget follows the cubic start's iteration count (whatever the solver needs for it).
@@ -140,3 +142,20 @@ def test_a_budgeted_start_cheaper_than_the_best_is_finished(fine):
     done = outcomes[2].value
     assert done.success and done.cost == pytest.approx(27.99, abs=0.01)
     assert done.nit > stopped.nit and done.solve_time_s > stopped.solve_time_s
+
+
+def test_a_start_run_beside_the_cubic_is_kept_only_under_the_budget(fine):
+    """Under the budget's iterations the full-limit run is the budgeted one; at or over it, it runs again."""
+    from planner.solvers.executor import Outcome
+    from planner.solvers.multistart import _budgeted
+
+    xs = start_vectors(fine, 11, seed=0)
+    quick, slow = solve(fine, x0=xs[1]), solve(fine, x0=xs[10])  # 22 and 83 iterations
+    budget = 58
+    assert quick.nit < budget <= slow.nit
+    again = solve(fine, x0=xs[1], maxiter=budget)
+    assert (again.cost, again.nit, again.status) == (quick.cost, quick.nit, quick.status)
+    np.testing.assert_array_equal(again.x, quick.x)
+    outcomes = [Outcome(1, quick), Outcome(2, slow), Outcome(3, None, "RuntimeError: boom")]
+    assert _budgeted(outcomes, budget) == [True, False, False]
+    assert _budgeted(outcomes, None) == [True, True, True]
