@@ -108,6 +108,19 @@ def bisected(points: np.ndarray, worst: np.ndarray, window: float, finest: float
     return mids[near & (np.diff(points) > 2.0 * finest)]
 
 
+def idle_dynamics(c, rows: Samples, sticky: np.ndarray) -> bool:
+    """True for a screened (torque) bound whose every row is far from it at the round's start.
+
+    A working-set back-end (sqp) is handed every row, and torque rows need the RNEA
+    derivatives at every constraint point (the README ur5 problem: 559 points, 458 of them
+    added for the velocity limits, its torques 15.6 N m inside theirs). Such a bound sits
+    the round out (none of its rows near the bound, ``screen``, and no column ever violated);
+    the dense check after the round reads it, and if the round broke it, the round is
+    discarded and the next one has its rows (the same rule as the screened back-ends').
+    """
+    return c.screened and c.needs_dynamics and not sticky.any() and not c.screen(rows).any()
+
+
 def refined(
     nlp: NLP, ctx: SolveContext, x: np.ndarray, backend: Backend, screened: bool = True
 ) -> tuple[Outcome, NLP]:
@@ -131,12 +144,19 @@ def refined(
     start = x
     for round_ in range(ctx.options.refine + 1):
         objective.nlp = nlp
-        rows = nlp.evaluate(x, derivatives=False, grid="constraints", dynamics=dynamics) if screened else None
+        rows = nlp.evaluate(x, derivatives=False, grid="constraints", dynamics=dynamics)
         active = [
             c.screen(rows) | k[None, :] if c.screened and screened else None  # None: every row
             for c, k in zip(constraints, sticky, strict=True)
         ]
-        res = backend(Round(nlp, objective, constraints, ctx.equalities, active, ctx), x, ctx.options)
+        kept, handed = constraints, active
+        if not screened:  # a working-set back-end: leave out only torque bounds far from theirs
+            idle = [idle_dynamics(c, rows, k) for c, k in zip(constraints, sticky, strict=True)]
+            kept = [c for c, out in zip(constraints, idle, strict=True) if not out]
+            handed = [None] * len(kept)
+            none = [np.zeros((0, c.columns), dtype=bool) for c in constraints]  # for ``unseen`` below
+            active = [z if out else None for z, out in zip(none, idle, strict=True)]
+        res = backend(Round(nlp, objective, kept, ctx.equalities, handed, ctx), x, ctx.options)
         nit, nfev = nit + res.nit, nfev + res.nfev
         x = np.asarray(res.x, dtype=float)
         # An iteration limit ends a round, not the exchange: its point (for sqp the best
@@ -157,7 +177,8 @@ def refined(
         unseen = False
         for k, c, a in zip(sticky, constraints, active, strict=True):
             violated = c.worst_columns(dense) < -c.tolerance
-            unseen |= a is not None and bool(np.any(violated & ~a.any(axis=0)))
+            seen = a.any(axis=0) if a is not None and a.size else np.zeros(c.columns, dtype=bool)
+            unseen |= a is not None and bool(np.any(violated & ~seen))
             k |= violated
         if unseen:  # discard the round: its point, and the points its violations would add
             x = start

@@ -187,10 +187,14 @@ def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
     scale = objective.scale
     W = Whitening.of(nlp)  # the core works in u, x = W u (planner.nlp.coordinates)
 
-    # One evaluation on the "constraints" grid (the samples and the points added) serves
-    # the cost and the rows; the rows' own evaluate() then hits its cache.
+    # With torque rows, one evaluation on the "constraints" grid (the samples and the points
+    # added) serves the cost and the rows; the rows' own evaluate() then hits its cache.
+    # Without, the cost's RNEA runs on the samples only and the rows' evaluation is kinematic
+    # (the README ur5 problem's 458 added points are its velocity limits').
+    grid = "constraints" if needs_dynamics(rnd.constraints) else "samples"
+
     def value(u: np.ndarray) -> float:
-        smp = nlp.on_samples(nlp.evaluate(W.x(u), derivatives=False, grid="constraints"))
+        smp = nlp.on_samples(nlp.evaluate(W.x(u), derivatives=False, grid=grid))
         return scale * sum(c.value(nlp, smp) for c in costs)
 
     # The regulariser is quadratic in x at a fixed final time: its Gauss-Newton matrix is
@@ -207,7 +211,7 @@ def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
     def derivatives(u: np.ndarray):
         # Whitened on the constraints grid, then cut to the samples: the rows' Jacobians at
         # this x are read from the same whitened evaluation (see scaled_rows).
-        smp = nlp.on_samples(W.samples(nlp.evaluate(W.x(u), grid="constraints")))
+        smp = nlp.on_samples(W.samples(nlp.evaluate(W.x(u), grid=grid)))
         f = scale * sum(c.value(nlp, smp) for c in costs)
         grad = scale * sum(c.gradient(nlp, smp) for c in costs)
         return f, grad, scale * sum(curvature(c, smp) for c in costs)

@@ -204,3 +204,31 @@ def test_violations_between_points_halve_the_spacing_around_them():
     fine = np.union1d(points, [0.42, 0.44])
     np.testing.assert_allclose(bisected(fine, worst, 0.15, 0.011), [0.35, 0.47, 0.55])
     assert bisected(points, np.empty(0), 0.15, 0.01).size == 0
+
+
+def test_an_idle_torque_bound_sits_out_until_a_round_breaks_it(ur5_problem, ur5_result):
+    """sqp leaves a torque bound far from its rows out of a round (no RNEA derivatives at the
+    points the velocity limits added); when the round's plan breaks it, the round is discarded
+    and the next one has its rows: the plan still meets it, at the cost the rows give at once.
+    """
+    from dataclasses import replace
+
+    from planner.nlp.assembly import problem_constraints
+    from planner.nlp.program import NLP
+    from planner.solvers.certify import idle_dynamics
+
+    nlp = NLP(ur5_problem)
+    cubic = nlp.evaluate(nlp.initial_guess(), derivatives=False)
+    idle = {
+        c.name: idle_dynamics(c, cubic, np.zeros(c.columns, dtype=bool))
+        for c in problem_constraints(ur5_problem)
+    }
+    assert idle == {"position_limits": False, "velocity_limits": False, "torque_limits": True}
+    assert ur5_result.margins["torque_limits"] > 15.0  # never near: the README plan as before
+    limits = ur5_problem.robot.effort_limit.copy()
+    limits[3] = 10.0  # wrist 1: 0.25 N m at the cubic, 12.39 N m in the README plan
+    tight = solve(replace(ur5_problem, torque_limits=limits))
+    assert tight.status == "success", tight.message
+    assert tight.margins["torque_limits"] >= -1e-6
+    assert np.abs(tight.tau[:, 3]).max() == pytest.approx(10.0, abs=1e-5)  # it binds
+    assert tight.cost == pytest.approx(858.99880, rel=1e-6)  # the same plan as with its rows from the start
