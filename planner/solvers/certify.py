@@ -134,7 +134,7 @@ def refined(
     interval of each local worst violation join the constraint points for the next
     round. Returns the last outcome (its nit/nfev summed over the rounds) and the NLP
     with the points added. ``screened=False`` hands the back-end every row (sqp: its
-    working set screens them, exactly).
+    working set screens them, exactly) but those of an idle torque bound (:func:`idle_dynamics`).
     """
     problem, constraints = nlp.problem, ctx.constraints
     dynamics = needs_dynamics(constraints)
