@@ -20,7 +20,7 @@ import numpy as np
 
 from planner.dynamics.inverse import (
     inverse_dynamics,
-    inverse_dynamics_derivatives,
+    inverse_dynamics_partials,
     model_pool,
     simpson_weights,
 )
@@ -296,16 +296,16 @@ class NLP:
             jacs = [np.concatenate([j, d[:, :, None]], axis=2) for j, d in zip(jacs, dT)]
         if not dynamics:
             return Samples(s, t, T, *values, None, *jacs, None)
-        tau, a_q, a_v, mass = inverse_dynamics_derivatives(robot, self.data, *values[:3])
+        tau, stacked = inverse_dynamics_partials(robot, self.data, *values[:3])
         # dtau/dx of joint l's variable k is column l of each partial times D[k]: per sample,
         # one (n n x 3) @ (3 x nz) product of the stacked partials and free maps (not the
         # (n x n) @ (n x n nz) products of the block-sparse Jacobians; 5x faster at n = 32
         # than a loop over k writing strided columns).
-        partials = np.stack([a_q, a_v, mass], axis=-1).reshape(N, n * n, 3)
+        partials = stacked.reshape(N, n * n, 3)
         maps = np.stack(D[:3], axis=1)  # (N, 3, nz)
         dtau = np.matmul(partials, maps).reshape(N, n, n * self.nz)
-        if self.free_time:
-            last = a_q @ dT[0][:, :, None] + a_v @ dT[1][:, :, None] + mass @ dT[2][:, :, None]
+        if self.free_time:  # sum_a partial_a @ dT_a, per sample
+            last = np.einsum("jrla,ajl->jr", stacked, np.stack(dT[:3]))[:, :, None]
             dtau = np.concatenate([dtau, last], axis=2)
         return Samples(s, t, T, *values, tau, *jacs, dtau, (partials, maps))
 
