@@ -101,13 +101,6 @@ class Whitening:
         moved = (J[..., :k].reshape(*lead, self.n, self.nz) @ self.Wz).reshape(*lead, k)
         return moved if k == J.shape[-1] else np.concatenate([moved, J[..., k:]], axis=-1)
 
-    def _torque_jacobian(self, dtau: np.ndarray, partials: np.ndarray, maps: np.ndarray) -> np.ndarray:
-        """dtau W from its factors: the free variables' maps move to u, then one batched product."""
-        N, n = dtau.shape[0], self.n
-        moved = np.matmul(partials, maps @ self.Wz).reshape(N, n, n * self.nz)
-        k = n * self.nz
-        return moved if k == dtau.shape[-1] else np.concatenate([moved, dtau[..., k:]], axis=-1)
-
     def samples(self, smp: Samples) -> Samples:
         """``smp`` with every Jacobian with respect to u (values unchanged).
 
@@ -119,13 +112,9 @@ class Whitening:
         if last is not None and last[0] is smp:
             return last[1]
         values = {f.name: getattr(smp, f.name) for f in fields(Samples)}
-        values["dtau_parts"] = None  # in x, not u
         for name in JACOBIANS:
             J = values[name]
             if J is None:
-                continue
-            if name == "dtau" and smp.dtau_parts is not None and self.nz:
-                values[name] = self._torque_jacobian(J, *smp.dtau_parts)
                 continue
             if J.flags.writeable:
                 values[name] = self.columns(J)

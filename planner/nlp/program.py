@@ -52,10 +52,7 @@ class Samples:
     """Trajectory, torques and (optionally) their Jacobians at normalised times ``s``.
 
     Values are (N, n); Jacobians ``d<name>`` are (N, n, nx) with respect to the
-    decision vector, or None when derivatives were not requested. ``dtau_parts`` are the
-    factors (N, n n, 3) @ (N, 3, nz) of ``dtau``'s columns of the joints' free variables
-    (the final time's column aside): a change of those variables (the whitening) moves
-    the (N, 3, nz) factor, not the (N, n, n nz) Jacobian (32 links: 0.7 ms instead of 4).
+    decision vector, or None when derivatives were not requested.
     """
 
     s: np.ndarray
@@ -71,7 +68,6 @@ class Samples:
     dqdd: np.ndarray | None = None
     dqddd: np.ndarray | None = None
     dtau: np.ndarray | None = None
-    dtau_parts: tuple[np.ndarray, np.ndarray] | None = None
 
     def value(self, name: str) -> np.ndarray:
         """Samples of ``q``, ``qd``, ``qdd``, ``qddd`` or ``tau``."""
@@ -154,11 +150,8 @@ class NLP:
         if len(smp.s) == len(self.grid):
             return smp
         rows = self._sample_rows
-        values = {f.name: getattr(smp, f.name) for f in fields(Samples)}
-        out = {k: v[rows] if isinstance(v, np.ndarray) else v for k, v in values.items()}
-        if smp.dtau_parts is not None:
-            out["dtau_parts"] = tuple(part[rows] for part in smp.dtau_parts)
-        return Samples(**out)
+        return Samples(*(v[rows] if isinstance(v, np.ndarray) else v for v in
+                         (getattr(smp, f.name) for f in fields(Samples))))  # fmt: skip
 
     # -- decision vector -------------------------------------------------------
     def bounds(self) -> list[tuple[float | None, float | None]]:
@@ -307,7 +300,7 @@ class NLP:
         if self.free_time:  # sum_a partial_a @ dT_a, per sample
             last = np.einsum("jrla,ajl->jr", stacked, np.stack(dT[:3]))[:, :, None]
             dtau = np.concatenate([dtau, last], axis=2)
-        return Samples(s, t, T, *values, tau, *jacs, dtau, (partials, maps))
+        return Samples(s, t, T, *values, tau, *jacs, dtau)
 
     def free_variable_basis(self, order: int) -> np.ndarray:
         """d^order q_i / dt^order (N, nz) on the samples per free variable of joint i, at the problem's tf."""
