@@ -66,6 +66,14 @@ def describe(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
+Prepare = Callable[[int, Any], Any]  # (index, payload) -> the payload to send, at dispatch
+
+
+def ready(prepare: Prepare | None, index: int, payload: Any) -> Any:
+    """The payload sent for task ``index``: ``prepare``'s, if any."""
+    return payload if prepare is None else prepare(index, payload)
+
+
 def call(fn: Callable[[Any], Any], payload: Any) -> tuple[Any, str | None]:
     """``fn(payload)`` with one BLAS thread, here or in a worker: (value, None) or (None, message)."""
     try:
@@ -79,20 +87,32 @@ class Executor(ABC):
     """Runs ``fn(payload)`` for every payload; see the module docstring."""
 
     workers: int = 1
+    lazy: bool = True  # prepares each task when a worker takes it (Dask: all at submission)
 
     @abstractmethod
-    def completed(self, fn: Callable[[Any], Any], payloads: Sequence[Any]) -> Iterator[Outcome]:
-        """Outcomes as the tasks finish (any order; ``Outcome.index`` is the payload's position)."""
+    def completed(
+        self, fn: Callable[[Any], Any], payloads: Sequence[Any], prepare: Prepare | None = None
+    ) -> Iterator[Outcome]:
+        """Outcomes as the tasks finish (any order; ``Outcome.index`` is the payload's position).
+
+        ``prepare(index, payload)``, if given, makes the payload actually sent, at the moment
+        it is sent (a task may depend on what finished before it started).
+        """
 
     def run(
         self,
         fn: Callable[[Any], Any],
         payloads: Sequence[Any],
         on_outcome: Callable[[Outcome], None] | None = None,
+        prepare: Prepare | None = None,
     ) -> list[Outcome]:
-        """Every task's Outcome in submission order; ``on_outcome`` sees each as it finishes."""
+        """Every task's Outcome in submission order; ``on_outcome`` sees each as it finishes.
+
+        ``prepare``: see :meth:`completed`; ``on_outcome`` runs in this thread, before any
+        task dispatched after it is prepared.
+        """
         out: list[Outcome | None] = [None] * len(payloads)
-        for outcome in self.completed(fn, payloads):
+        for outcome in self.completed(fn, payloads, prepare):
             out[outcome.index] = outcome
             if on_outcome is not None:
                 on_outcome(outcome)
@@ -111,9 +131,11 @@ class Executor(ABC):
 class InProcessExecutor(Executor):
     """One task after the other in this process (one BLAS thread while they run)."""
 
-    def completed(self, fn: Callable[[Any], Any], payloads: Sequence[Any]) -> Iterator[Outcome]:
+    def completed(
+        self, fn: Callable[[Any], Any], payloads: Sequence[Any], prepare: Prepare | None = None
+    ) -> Iterator[Outcome]:
         for index, payload in enumerate(payloads):
-            yield Outcome(index, *call(fn, payload))
+            yield Outcome(index, *call(fn, ready(prepare, index, payload)))
 
 
 def _noop() -> None:
@@ -186,10 +208,12 @@ class ProcessExecutor(Executor):
             _stop(self._live, graceful=True)
             self._live = None
 
-    def completed(self, fn: Callable[[Any], Any], payloads: Sequence[Any]) -> Iterator[Outcome]:
-        pending = deque(enumerate(payloads))
+    def completed(
+        self, fn: Callable[[Any], Any], payloads: Sequence[Any], prepare: Prepare | None = None
+    ) -> Iterator[Outcome]:
+        pending = deque((index, payload, prepare) for index, payload in enumerate(payloads))
         while pending:
-            suspects: list[tuple[int, Any]] = []
+            suspects: list[tuple[int, Any]] = []  # prepared payloads
             yield from self._parallel(fn, pending, suspects)
             for index, payload in suspects:  # one of them killed its worker: find which
                 yield from self._alone(fn, index, payload)
@@ -215,7 +239,7 @@ class ProcessExecutor(Executor):
                     with lock:
                         item = pending.popleft() if pending else None
                 if item is not None:
-                    yield Outcome(item[0], *call(fn, item[1]))
+                    yield Outcome(item[0], *call(fn, ready(item[2], item[0], item[1])))
                 try:  # after a local task take what finished; else wait, in slices (Ctrl-C)
                     out = finished.get_nowait() if item is not None else finished.get(timeout=0.2)
                 except queue.Empty:
@@ -246,7 +270,8 @@ class ProcessExecutor(Executor):
             while not stop.is_set():
                 with lock:
                     while pending and len(inflight) < self.processes and not suspects:
-                        index, payload = pending.popleft()
+                        index, payload, prepare = pending.popleft()
+                        payload = ready(prepare, index, payload)
                         try:
                             inflight[pool.submit(call, fn, payload)] = (index, payload)
                         except BrokenProcessPool:  # a worker died since the last wait
@@ -305,6 +330,8 @@ def _stop(pool, graceful: bool) -> None:
 class DaskExecutor(Executor):
     """Tasks on a Dask cluster through ``client`` (a ``dask.distributed.Client``), not closed here."""
 
+    lazy = False
+
     def __init__(self, client: Any) -> None:
         self.client = client
         try:
@@ -312,10 +339,13 @@ class DaskExecutor(Executor):
         except Exception:  # the count is informative only
             self.workers = 1
 
-    def completed(self, fn: Callable[[Any], Any], payloads: Sequence[Any]) -> Iterator[Outcome]:
+    def completed(
+        self, fn: Callable[[Any], Any], payloads: Sequence[Any], prepare: Prepare | None = None
+    ) -> Iterator[Outcome]:
         from distributed import as_completed
 
-        futures = [self.client.submit(call, fn, p, pure=False) for p in payloads]
+        sent = [ready(prepare, i, p) for i, p in enumerate(payloads)]
+        futures = [self.client.submit(call, fn, p, pure=False) for p in sent]
         position = {f.key: i for i, f in enumerate(futures)}
         try:
             for future in as_completed(futures):

@@ -14,13 +14,13 @@ local worker processes with this process working too, or Dask): start 0 first
 (here, while the worker processes boot), then the others with an iteration budget
 of ``BUDGET_FACTOR`` x start 0's iterations (:func:`start_budget`); a start the
 budget stopped is finished with the full limit if it is already cheaper than the
-best plan (:func:`_resume`), else its row says "max_iterations". While start 0 runs,
-the other workers run starts 1, 2, ... with the full limit (:func:`_ahead`): one that
-needed fewer iterations than the budget is the very run the budget gives (the limit
-only stops a loop), the others run again with the budget. Outcomes come back in start
-order, every decision is taken on all of them at once, so the plan kept - the cheapest
-that succeeded, the lowest index on a tie - is the same for a given seed whatever the
-number of workers.
+best plan (:func:`_resume`), else its row says "max_iterations". The starts sent
+while start 0 still runs (on the other workers) get the full limit: one that needed
+fewer iterations than the budget is the very run the budget gives (sqp's, slsqp's and
+trust-constr's limit only stops a loop), the others run again with the budget
+(:func:`_budgeted`). Outcomes come back in start order, every decision is taken on all
+of them at once, so the plan kept - the cheapest that succeeded, the lowest index on a
+tie - is the same for a given seed whatever the number of workers.
 """
 
 from __future__ import annotations
@@ -163,22 +163,44 @@ def start_budget(first: Outcome, options: dict) -> int | None:
     return budget if budget < (options.get("maxiter") or LIMIT_FLOOR) else None
 
 
-def _ahead(executor: Executor, options: dict, auto: AutoTerms | None) -> int:
-    """How many starts after start 0 run with it, on the other workers, before the budget is known.
+def _budgeted(outcome: Outcome, budget: int | None, method: str) -> bool:
+    """Whether a start run with the full limit is what the budget gives: fewer iterations than it.
 
-    With ``auto`` there is no budget: every start runs at once. Nelder-Mead's limit also
-    caps evaluations (a run under the budget's iterations may not be the budgeted run).
+    Nelder-Mead's limit also caps evaluations: its full-limit runs always run again.
     """
-    if auto is not None:
-        return -1  # all of them
-    if options.get("method", "sqp") not in ITERATION_LIMITED:
-        return 0
-    return executor.workers - 1
+    if budget is None:
+        return True
+    return method in ITERATION_LIMITED and outcome.ok and int(outcome.value.nit) < budget
 
 
-def _budgeted(first: list[Outcome], budget: int | None) -> list[bool]:
-    """Which starts run ahead of the budget are what the budget gives: fewer iterations than it."""
-    return [budget is None or (o.ok and int(o.value.nit) < budget) for o in first]
+@dataclass
+class _Budget:
+    """The perturbed starts' iteration limit, known once start 0 is done (see the module docstring)."""
+
+    options: dict
+    auto: AutoTerms | None
+    known: bool = False
+    limit: int | None = None
+    full: list[int] = field(default_factory=list)  # starts sent with the full limit
+
+    def seen(self, outcome: Outcome) -> None:
+        """The executor's ``on_outcome``: start 0's outcome sets the budget."""
+        if outcome.index == 0:
+            self.limit = start_budget(outcome, self.options) if self.auto is None else None
+            self.known = True
+
+    def prepare(self, index: int, task: StartTask) -> StartTask:
+        """The executor's ``prepare``: the budget on a start sent after start 0 finished."""
+        if index == 0:
+            return task
+        if not self.known:
+            self.full.append(index)
+            return task
+        return replace(task, options=self.capped) if self.limit else task
+
+    @property
+    def capped(self) -> dict:
+        return dict(self.options, maxiter=self.limit) if self.limit else self.options
 
 
 def _resume(executor: Executor, outcomes: list[Outcome], budget: int | None, cubic: StartTask) -> int:
@@ -237,18 +259,20 @@ def solve_multistart(
     base = replace(problem, terms=1) if auto is not None else problem
     tasks = [StartTask(problem, x0, solve_one, auto, options) for x0 in start_vectors(base, n, seed)]
     clock = time.perf_counter()
+    method = options.get("method", "sqp")
     with executor:
-        ahead = _ahead(executor, options, auto)
-        head = len(tasks) if ahead < 0 else 1 + ahead
-        outcomes = executor.run(run_start, tasks[:head])  # the cubic start here, others meanwhile
-        budget = start_budget(outcomes[0], options) if auto is None else None
-        capped = dict(options, maxiter=budget) if budget else options
-        again = [i for i, kept in enumerate(_budgeted(outcomes[1:], budget), start=1) if not kept]
-        todo = again + list(range(head, len(tasks)))
-        rest = executor.run(run_start, [replace(tasks[i], options=capped) for i in todo])
-        outcomes += [None] * (len(tasks) - head)
+        plan = _Budget(options, auto)
+        # The cubic start first (here, as the pool boots); each start sent once it is done has the
+        # budget. An executor that sends every task at once (Dask) gets start 0 alone first.
+        first = tasks if executor.lazy else tasks[:1]
+        outcomes = executor.run(run_start, first, on_outcome=plan.seen, prepare=plan.prepare)
+        outcomes += executor.run(run_start, tasks[len(first) :], prepare=lambda i, t: plan.prepare(i + 1, t))
+        outcomes = [replace(o, index=i) for i, o in enumerate(outcomes)]
+        budget = plan.limit
+        again = [i for i in sorted(plan.full) if not _budgeted(outcomes[i], budget, method)]
+        rest = executor.run(run_start, [replace(tasks[i], options=plan.capped) for i in again])
         for o in rest:
-            outcomes[todo[o.index]] = replace(o, index=todo[o.index])
+            outcomes[again[o.index]] = replace(o, index=again[o.index])
         stopped = sum(1 for o in outcomes[1:] if o.ok and o.value.status == Status.MAX_ITERATIONS)
         resumed = _resume(executor, outcomes, budget, tasks[0])
     wall = time.perf_counter() - clock

@@ -144,7 +144,7 @@ def test_a_budgeted_start_cheaper_than_the_best_is_finished(fine):
     assert done.nit > stopped.nit and done.solve_time_s > stopped.solve_time_s
 
 
-def test_a_start_run_beside_the_cubic_is_kept_only_under_the_budget(fine):
+def test_a_start_sent_before_the_budget_is_kept_only_under_it(fine):
     """Under the budget's iterations the full-limit run is the budgeted one; at or over it, it runs again."""
     from planner.solvers.executor import Outcome
     from planner.solvers.multistart import _budgeted
@@ -157,5 +157,6 @@ def test_a_start_run_beside_the_cubic_is_kept_only_under_the_budget(fine):
     assert (again.cost, again.nit, again.status) == (quick.cost, quick.nit, quick.status)
     np.testing.assert_array_equal(again.x, quick.x)
     outcomes = [Outcome(1, quick), Outcome(2, slow), Outcome(3, None, "RuntimeError: boom")]
-    assert _budgeted(outcomes, budget) == [True, False, False]
-    assert _budgeted(outcomes, None) == [True, True, True]
+    assert [_budgeted(o, budget, "sqp") for o in outcomes] == [True, False, False]
+    assert [_budgeted(o, None, "sqp") for o in outcomes] == [True, True, True]
+    assert not _budgeted(outcomes[0], budget, "nelder-mead")  # its limit caps evaluations too: run again
