@@ -5,7 +5,9 @@ yields one :class:`Outcome` per payload; :meth:`Executor.run` returns them in
 submission order, so what a caller builds from them does not depend on the
 number of workers or on which finished first. A task that raises, or whose
 worker process dies, becomes an Outcome with ``error`` set; the other tasks
-are unaffected.
+are unaffected. ``prepare(index, payload)`` makes each payload when a worker takes
+it (``lazy`` executors; Dask sends every task at submission), so a task can use what
+finished before it started (multi-start: the cubic start's iteration budget).
 
 - :class:`InProcessExecutor`: one task after the other here (``workers=1``).
 - :class:`ProcessExecutor`: a ``concurrent.futures.ProcessPoolExecutor`` kept for
