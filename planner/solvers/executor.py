@@ -5,9 +5,8 @@ yields one :class:`Outcome` per payload; :meth:`Executor.run` returns them in
 submission order, so what a caller builds from them does not depend on the
 number of workers or on which finished first. A task that raises, or whose
 worker process dies, becomes an Outcome with ``error`` set; the other tasks
-are unaffected. ``prepare(index, payload)`` makes each payload when a worker takes
-it (``lazy`` executors; Dask sends every task at submission), so a task can use what
-finished before it started (multi-start: the cubic start's iteration budget).
+are unaffected. ``prepare(index, payload)`` makes each payload when a worker takes it
+(``lazy``; Dask sends all at submission): multi-start's budget needs the cubic start's end.
 
 - :class:`InProcessExecutor`: one task after the other here (``workers=1``).
 - :class:`ProcessExecutor`: a ``concurrent.futures.ProcessPoolExecutor`` kept for
@@ -108,10 +107,8 @@ class Executor(ABC):
         on_outcome: Callable[[Outcome], None] | None = None,
         prepare: Prepare | None = None,
     ) -> list[Outcome]:
-        """Every task's Outcome in submission order; ``on_outcome`` sees each as it finishes.
-
-        ``prepare``: see :meth:`completed`; ``on_outcome`` runs in this thread, before any
-        task dispatched after it is prepared.
+        """Every task's Outcome in submission order; ``on_outcome`` sees each as it finishes
+        (in this thread, before the tasks sent after it are prepared; ``prepare``: see completed).
         """
         out: list[Outcome | None] = [None] * len(payloads)
         for outcome in self.completed(fn, payloads, prepare):
