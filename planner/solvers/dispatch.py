@@ -2,8 +2,8 @@
 
 Methods (the METHODS registry, one module per back-end):
     ``"sqp"`` (default, :mod:`planner.solvers.sqp`): Gauss-Newton SQP, the QP
-        subproblems to a dense QP solver over a working set of rows; 2-100x faster than
-        slsqp on the benchmarks (benchmarks/bench_solver.py), deterministic.
+        subproblems to a dense QP solver over a working set of rows; 20-100x faster than
+        slsqp on the arms (benchmarks/bench_solver.py), deterministic.
     ``"slsqp"`` (:mod:`planner.solvers.slsqp`): SLSQP, exact gradients, whitened
         variables; the NLP is small and dense: a few dozen iterations.
     ``"trust-constr"`` (:mod:`planner.solvers.trust_constr`): trust-region interior point.
