@@ -200,6 +200,7 @@ class _Budget:
 
     @property
     def capped(self) -> dict:
+        """The solve options of a budgeted start."""
         return dict(self.options, maxiter=self.limit) if self.limit else self.options
 
 
