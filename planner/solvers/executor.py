@@ -94,11 +94,8 @@ class Executor(ABC):
     def completed(
         self, fn: Callable[[Any], Any], payloads: Sequence[Any], prepare: Prepare | None = None
     ) -> Iterator[Outcome]:
-        """Outcomes as the tasks finish (any order; ``Outcome.index`` is the payload's position).
-
-        ``prepare(index, payload)``, if given, makes the payload actually sent, at the moment
-        it is sent (a task may depend on what finished before it started).
-        """
+        """Outcomes as the tasks finish (any order; ``Outcome.index`` is the payload's position);
+        ``prepare(index, payload)`` makes each payload as it is sent (it may use what finished)."""
 
     def run(
         self,
@@ -107,9 +104,8 @@ class Executor(ABC):
         on_outcome: Callable[[Outcome], None] | None = None,
         prepare: Prepare | None = None,
     ) -> list[Outcome]:
-        """Every task's Outcome in submission order; ``on_outcome`` sees each as it finishes
-        (in this thread, before the tasks sent after it are prepared; ``prepare``: see completed).
-        """
+        """Every task's Outcome in submission order; ``on_outcome`` sees each as it finishes (here,
+        before the tasks sent after it are prepared; ``prepare``: see completed)."""
         out: list[Outcome | None] = [None] * len(payloads)
         for outcome in self.completed(fn, payloads, prepare):
             out[outcome.index] = outcome
@@ -324,6 +320,9 @@ def _stop(pool, graceful: bool) -> None:
             proc.terminate()
     for proc in processes:
         proc.join(timeout=5)
+    manager = getattr(pool, "_executor_manager_thread", None)  # it closes the pool's wake-up pipe:
+    if manager is not None:  # running, it races Python's exit hook ("Bad file descriptor" on Ctrl-C)
+        manager.join(timeout=5)
 
 
 class DaskExecutor(Executor):
