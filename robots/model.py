@@ -47,7 +47,6 @@ class Robot:
     _continuous: np.ndarray = field(init=False, repr=False)
     _reordered: bool = field(init=False, repr=False)
     _gather: tuple = field(init=False, repr=False)  # integer indices of configuration(), built once
-    _any_continuous: bool = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         model = self.model
@@ -77,7 +76,6 @@ class Robot:
         set_(self, "_reordered", bool(np.any(np.diff(idx_q) < 0)))
         plain, cont = np.flatnonzero(~self._continuous), np.flatnonzero(self._continuous)
         set_(self, "_gather", (plain, self._idx_q[plain], cont, self._idx_q[cont], self._idx_q[cont] + 1))
-        set_(self, "_any_continuous", bool(cont.size))
         set_(self, "lower", np.array(lower))
         set_(self, "upper", np.array(upper))
         set_(self, "velocity_limit", np.array(vel))
@@ -91,13 +89,13 @@ class Robot:
     def configuration(self, q: np.ndarray) -> np.ndarray:
         """Pinocchio configurations (N, nq) of the reduced model from joint angles (N, n)."""
         q = np.atleast_2d(q)
-        if not self._any_continuous:
+        plain, at_plain, cont, at_cos, at_sin = self._gather
+        if not cont.size:
             return q[:, np.argsort(self._idx_q)] if self._reordered else q.copy()
         out = np.empty((q.shape[0], self.model.nq))
-        plain, at_plain, cont, at_cos, at_sin = self._gather
         if plain.size:
             out[:, at_plain] = q[:, plain]
-        angles = q[:, cont] if plain.size else q
+        angles = q[:, cont] if plain.size else q  # every joint continuous: cont is 0..n-1
         out[:, at_cos] = np.cos(angles)
         out[:, at_sin] = np.sin(angles)
         return out

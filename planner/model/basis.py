@@ -15,7 +15,7 @@ and the matrices returned by :func:`basis_matrices` map y to samples exactly.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 
 import numpy as np
@@ -185,6 +185,12 @@ class Trajectory:
     def n(self) -> int:
         """Number of joints."""
         return len(self.q0)
+
+    def with_terms(self, terms: int) -> Trajectory:
+        """The same motion with ``terms`` >= K Fourier terms per joint, the new ones 0."""
+        pad = np.zeros((self.n, terms - self.fourier_terms))
+        a, b = (np.hstack([np.reshape(c, (self.n, self.fourier_terms)), pad]) for c in (self.a, self.b))
+        return replace(self, a=a, b=b)
 
     def coefficients(self) -> np.ndarray:
         """Coefficient matrix Y (6 + 2K, n) such that theta^(m)(s) = B_m @ Y / T^m."""

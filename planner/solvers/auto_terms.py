@@ -3,8 +3,8 @@
 Start at K = 1; solve; append one term per joint with zero coefficients to the
 solution (the same trajectory, so the same J: the K plan is the K + 1 solve's x0, which
 grows it so; its certification points are not kept, they would pile up over the K) and
-re-optimise EVERY coefficient from there (the paper: earlier terms must not be frozen, a truncated series is
-optimal only in the mean-square sense); stop when J decreased by less than
+re-optimise EVERY coefficient from there (the paper: earlier terms must not be frozen, a
+truncated series is optimal only in the mean-square sense); stop when J decreased by less than
 ``tol`` relative to the previous K, or at ``max_terms``. Each K is one ordinary
 certified solve, so the constraints hold at every K that succeeded. The plan
 returned is the cheapest K that succeeded; a K that did not succeed ends the

@@ -17,6 +17,7 @@ import numpy as np
 
 from planner.model.result import Status
 from planner.nlp.extrema import check_points
+from planner.nlp.path import PathConstraint
 from planner.nlp.program import NLP, Samples
 from planner.solvers.common import Objective, needs_dynamics
 from planner.solvers.outcome import Options, Outcome, Round, SolveContext
@@ -108,7 +109,7 @@ def bisected(points: np.ndarray, worst: np.ndarray, window: float, finest: float
     return mids[near & (np.diff(points) > 2.0 * finest)]
 
 
-def idle_dynamics(c, rows: Samples, sticky: np.ndarray) -> bool:
+def idle_dynamics(c: PathConstraint, rows: Samples, sticky: np.ndarray) -> bool:
     """True for a screened (torque) bound whose every row is far from it at the round's start.
 
     A working-set back-end (sqp) is handed every row, and torque rows need the RNEA
@@ -144,18 +145,19 @@ def refined(
     start = x
     for round_ in range(ctx.options.refine + 1):
         objective.nlp = nlp
-        rows = nlp.evaluate(x, derivatives=False, grid="constraints", dynamics=dynamics)
+        rows = None  # the round's starting rows: what screening (and idle_dynamics) reads
+        if constraints:
+            rows = nlp.evaluate(x, derivatives=False, grid="constraints", dynamics=dynamics)
         active = [
             c.screen(rows) | k[None, :] if c.screened and screened else None  # None: every row
             for c, k in zip(constraints, sticky, strict=True)
         ]
         kept, handed = constraints, active
-        if not screened:  # a working-set back-end: leave out only torque bounds far from theirs
+        if not screened:  # a working-set back-end: every row, but of torque bounds far from theirs
             idle = [idle_dynamics(c, rows, k) for c, k in zip(constraints, sticky, strict=True)]
             kept = [c for c, out in zip(constraints, idle, strict=True) if not out]
             handed = [None] * len(kept)
-            none = [np.zeros((0, c.columns), dtype=bool) for c in constraints]  # for ``unseen`` below
-            active = [z if out else None for z, out in zip(none, idle, strict=True)]
+            active = [c.screen(rows) if out else None for c, out in zip(constraints, idle, strict=True)]
         res = backend(Round(nlp, objective, kept, ctx.equalities, handed, ctx), x, ctx.options)
         nit, nfev = nit + res.nit, nfev + res.nfev
         x = np.asarray(res.x, dtype=float)
@@ -177,8 +179,7 @@ def refined(
         unseen = False
         for k, c, a in zip(sticky, constraints, active, strict=True):
             violated = c.worst_columns(dense) < -c.tolerance
-            seen = a.any(axis=0) if a is not None and a.size else np.zeros(c.columns, dtype=bool)
-            unseen |= a is not None and bool(np.any(violated & ~seen))
+            unseen |= a is not None and bool(np.any(violated & ~a.any(axis=0)))
             k |= violated
         if unseen:  # discard the round: its point, and the points its violations would add
             x = start

@@ -32,7 +32,6 @@ import numpy as np
 
 from planner._checks import choice, positive_number, whole
 from planner.exceptions import InvalidInputError
-from planner.model.basis import Trajectory
 from planner.model.problem import Problem
 from planner.model.result import Result, Status
 from planner.nlp.assembly import problem_constraints, problem_costs, problem_equalities
@@ -225,11 +224,7 @@ def warm_start(problem: Problem, nlp: NLP, x0: object) -> np.ndarray:
         )
     if terms == problem.terms:
         return x
-    # Fewer terms: the same motion, its new terms at 0 (terms="auto" grows each K's plan so).
-    pad = np.zeros((tr.n, problem.terms - terms))
-    a = np.hstack([np.reshape(tr.a, (tr.n, terms)), pad])
-    b = np.hstack([np.reshape(tr.b, (tr.n, terms)), pad])
-    return nlp.pack(Trajectory(tr.t0, tr.tf, tr.q0, tr.qd0, tr.qdd0, tr.qf, tr.qdf, tr.qddf, a, b))
+    return nlp.pack(tr.with_terms(problem.terms))  # fewer terms: the same motion (terms="auto" grows so)
 
 
 def initial_guess(problem: Problem) -> Result:
