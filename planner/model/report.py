@@ -49,7 +49,7 @@ def cost_lines(result: Result) -> list[str]:
     unit = ""
     if len(raw) == 1 and next(iter(weights.values()), 1.0) == 1.0:
         unit = f" {COST_UNITS.get(next(iter(raw)), '')}".rstrip()
-    guess = f" (cubic guess {_g(result.initial_cost)}{unit})" if np.isfinite(result.initial_cost) else ""
+    guess = f" (initial guess {_g(result.initial_cost)}{unit})" if np.isfinite(result.initial_cost) else ""
     lines = [f"cost {_g(result.cost)}{unit}{guess}, tf {_g(result.tf)} s"]
     if len(raw) > 1 or any(w != 1.0 for w in weights.values()):
         for name, value in raw.items():

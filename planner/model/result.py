@@ -9,7 +9,7 @@ JSON trajectory file, schema version 1, units radians / seconds / newton metres 
     joints        planned joint names (n)
     t0, tf        initial and final time [s]
     cost          performance index at the solution (effort: [N^2 m^2 s])
-    initial_cost  the cubic initial guess's cost
+    initial_cost  the initial guess's cost (the cubic's, unless x0 was given)
     success, status, message, method, iterations, evaluations, solve_time_s
     cost_terms    {name: weighted value}; cost_terms_unweighted {name: value in the term's
                   unit}; cost_weights {name: weight}; margins: {constraint: worst margin on the dense grid}
@@ -90,10 +90,10 @@ class Result:
 
     Sampled arrays are (N, n) in ``joints`` order: ``q`` [rad], ``qd`` [rad/s],
     ``qdd`` [rad/s^2], ``tau`` [N m] at times ``t`` [s]. ``trajectory`` is the
-    closed form, evaluable at any time. ``cost`` and ``initial_cost`` (the cubic
-    guess) are in the cost's unit (effort: [N^2 m^2 s]). ``cost_by_terms`` is the
-    table of ``terms="auto"`` and ``starts`` every start of ``starts=N`` (empty
-    otherwise; :mod:`planner.model.search`).
+    closed form, evaluable at any time. ``cost`` and ``initial_cost`` (the initial
+    guess: the cubic's unless ``x0`` was given) are in the cost's unit (effort:
+    [N^2 m^2 s]). ``cost_by_terms`` is the table of ``terms="auto"`` and ``starts``
+    every start of ``starts=N`` (empty otherwise; :mod:`planner.model.search`).
     """
 
     robot: str
@@ -146,7 +146,7 @@ class Result:
 
     @property
     def improvement(self) -> float:
-        """initial_cost / cost: how many times cheaper than the cubic guess."""
+        """initial_cost / cost: how many times cheaper than the initial guess."""
         return self.initial_cost / self.cost if self.cost > 0 else np.inf
 
     def raise_for_status(self) -> None:
