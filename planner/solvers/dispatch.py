@@ -36,7 +36,7 @@ from planner.model.problem import Problem
 from planner.model.result import Result, Status
 from planner.nlp.assembly import problem_constraints, problem_costs, problem_equalities
 from planner.nlp.program import NLP
-from planner.solvers import nelder_mead, slsqp, sqp, trust_constr
+from planner.solvers import kinematic_first, nelder_mead, slsqp, sqp, trust_constr
 from planner.solvers.assemble import Timing, result
 from planner.solvers.auto_terms import DEFAULT_MAX_TERMS, DEFAULT_TERMS_TOL
 from planner.solvers.certify import Backend, refined, violations
@@ -280,8 +280,14 @@ def _solve_certified(nlp: NLP, ctx: SolveContext) -> tuple[Outcome, NLP]:
     for round_ in range(ctx.options.resample + 1):
         if round_:
             nlp = NLP(replace(problem, samples=2 * nlp.problem.samples - 1))
-        res, nlp = refined(nlp, ctx, x, backend, screened)
-        nit, nfev = nit + res.nit, nfev + res.nfev
+        staged = None
+        if not round_ and kinematic_first.applies(ctx):  # torque bounds by continuation
+            staged, staged_nlp, nit, nfev = kinematic_first.staged(nlp, ctx, backend, screened)
+        if staged is not None:
+            res, nlp = staged, staged_nlp
+        else:
+            res, nlp = refined(nlp, ctx, x, backend, screened)
+            nit, nfev = nit + res.nit, nfev + res.nfev
         x = np.asarray(res.x, dtype=float)
         if res.status != Status.SUCCESS or not violations(nlp, x, constraints, equalities):
             break

@@ -38,7 +38,8 @@ chain 4868 -> 3490 (slsqp 3840 at its iteration limit); ur5 the same 857.6346 in
 iterations instead of 23; Example 1 the same J in 13 instead of 9; 20 seeded ur5 and
 panda pairs all succeed, panda's sum of costs -0.11 %, ur5's -0.02 %. A warm start
 (x0, a previous plan, the next K of terms="auto", a perturbed multi-start) keeps the
-basin it was given: no approach stage.
+basin it was given: no approach stage. (Torque bounds of a cold solve come in by
+continuation: :mod:`planner.solvers.kinematic_first`.)
 """
 
 from __future__ import annotations

@@ -1,0 +1,60 @@
+"""Torque limits by continuation (planner.solvers.kinematic_first): plan without them, then with them."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import robots
+from planner import Problem, solve
+from planner.model.result import Status
+
+UR5_MOTION = ([0.0, -1.2, 1.0, -1.4, -1.5, 0.0], [0.6, -1.0, 0.8, -1.2, -1.3, 0.3])
+
+
+@pytest.fixture(scope="module")
+def ur5_problem():
+    return Problem(robots.load("ur5"), *UR5_MOTION, tf=2.0)
+
+
+@pytest.fixture(scope="module")
+def unlimited(ur5_problem):
+    return solve(replace(ur5_problem, torque_limits=False))
+
+
+def test_idle_torque_limits_give_the_plan_without_them(ur5_problem, unlimited):
+    """The URDF's effort limits are far from the README plan's torques: the first stage is the answer."""
+    res = solve(ur5_problem)
+    assert res.status == Status.SUCCESS
+    assert res.margins["torque_limits"] > 15.0
+    np.testing.assert_array_equal(res.x, unlimited.x)  # bit for bit: no second stage ran
+    assert res.nit == unlimited.nit
+
+
+def test_limits_just_below_the_plans_peaks_cost_little(ur5_problem, unlimited):
+    """Every joint limited to 95 % of the unlimited plan's peak torque.
+
+    From the cubic guess with the torque rows in, sqp ended "infeasible" (J 4085, 0.55 N m
+    over at the shoulder); the plan needs only a small change, so the limited optimum is
+    within 1 % of the unlimited one (measured +0.17 %), never below it.
+    """
+    peak = np.abs(unlimited.tau).max(axis=0)
+    calls = []
+    res = solve(
+        replace(ur5_problem, torque_limits=np.maximum(0.95 * peak, 0.5)), callback=lambda *a: calls.append(a)
+    )
+    assert res.status == Status.SUCCESS, res.message
+    assert res.margins["torque_limits"] >= -1e-6  # the dense check's worst value, in N m
+    assert unlimited.cost <= res.cost <= 1.01 * unlimited.cost
+    assert np.abs(res.tau[:, 1]).max() == pytest.approx(0.95 * peak[1], abs=1e-5)  # the shoulder's binds
+    assert [c[0] for c in calls] == list(range(1, res.nit + 1))  # one count across both stages
+
+
+def test_a_warm_start_is_not_staged(ur5_problem, unlimited):
+    """x0 keeps the basin it was given: one solve from it with every row, as before."""
+    peak = np.abs(unlimited.tau).max(axis=0)
+    res = solve(replace(ur5_problem, torque_limits=np.maximum(0.95 * peak, 0.5)), x0=unlimited)
+    assert res.status == Status.SUCCESS, res.message
+    assert unlimited.cost <= res.cost <= 1.01 * unlimited.cost
