@@ -15,7 +15,12 @@ multipliers are zero: it is a KKT point of the whole problem), else the whole pr
 starts from it (with a fresh secant model and penalty: the first stage's, carried over,
 took panda 281 iterations there instead of 106). If a stage does not succeed, the solve
 runs as before, from the cubic guess with every constraint; a stage the time limit
-stops ends the solve with its best point. A warm start (``x0``, the next K of
+stops ends the solve with its best point. If a stage ends "infeasible", phase 1 (least
+violation of every constraint, from the cubic guess, then phase 2 from a feasible point if
+it finds one) runs next, as after any solve that ends there, instead of the solve from the
+cubic first (bravo7, velocity limits of 0.5 rad/s that a 1 rad move in 2 s cannot keep: the
+same verdict in 5.8 s instead of 37 s; in bench_torque_limits the solve from the cubic never
+succeeded where the stages had ended "infeasible"). A warm start (``x0``, the next K of
 terms="auto", a perturbed multi-start) keeps the basin it was given: no stages.
 """
 
@@ -41,7 +46,7 @@ def applies(ctx: SolveContext) -> bool:
 def staged(
     nlp: NLP, ctx: SolveContext, backend: Backend, screened: bool
 ) -> tuple[Outcome | None, NLP, int, int]:
-    """(outcome, NLP, iterations, evaluations) of the stages (module docstring); None if they did not succeed.
+    """(outcome, NLP, iterations, evaluations) of the stages (module docstring); None: solve from the cubic.
 
     Shares ``ctx`` with the caller (the regulariser's weight, the warm model and the
     callback's iteration count carry on); after stages that did not succeed it is as it
@@ -57,6 +62,8 @@ def staged(
     x = np.asarray(res.x, dtype=float)
     if res.status == Status.TIME_LIMIT:  # no time for more: the best point found, as it is
         return res, nlp_a, nit, nfev
+    if res.status == Status.INFEASIBLE:  # the other constraints alone: phase 1 checks them all next
+        return res, nlp_a, nit, nfev
     if res.status == Status.SUCCESS and not violations(nlp_a, x, kinematic, ctx.equalities):
         if not violations(nlp_a, x, ctx.constraints, ctx.equalities):
             return res, nlp_a, nit, nfev  # the torque bounds hold: a KKT point of the whole problem
@@ -64,7 +71,7 @@ def staged(
         final, nlp_b = refined(nlp, ctx, x, backend, screened)  # torque rows at the samples first
         ctx.cold = True
         nit, nfev = nit + final.nit, nfev + final.nfev
-        if final.status in (Status.SUCCESS, Status.TIME_LIMIT):
-            return final, nlp_b, nit, nfev
+        if final.status in (Status.SUCCESS, Status.TIME_LIMIT, Status.INFEASIBLE):
+            return final, nlp_b, nit, nfev  # infeasible: phase 1 next (its start is the cubic guess)
     ctx.warm, ctx.regulariser = kept
     return None, nlp, nit, nfev

@@ -40,6 +40,10 @@ QP_BACKENDS = ("daqp", "piqp", "proxsuite")
 # which without it sent 26 of the README ur5 problem's 91 QPs to piqp (0 with it).
 DAQP_PROX = 1e-6
 DAQP_PROX_TOL = 1e-10  # its outer iterations stop there (default 1e-6: KKT residuals of 1e-6)
+# After DAQP_FAILURES failures of daqp in a row, the next DAQP_SKIP subproblems go to piqp at
+# once: a failing daqp solve costs 44 ms and piqp's 6 ms (bravo7 with torque limits below its
+# gravity torques, heading for "infeasible": 740 of 1460 daqp solves failed, 64 of 78 s).
+DAQP_FAILURES, DAQP_SKIP = 3, 20
 
 
 class StackedRows:
@@ -124,6 +128,8 @@ class Subproblem:
         self.duals: dict[int, float] = {}
         self.qp_solves = 0
         self.fallbacks = 0
+        self.daqp_failures = 0  # daqp's failures in a row
+        self.skip_daqp = 0  # subproblems left that go to piqp at once
 
     def solve(self, p: Point, Hk: np.ndarray, rho: float, lo: np.ndarray, hi: np.ndarray) -> Step:
         """The QP step at point ``p`` with model Hessian ``Hk`` (positive definite) and penalty ``rho``.
@@ -210,9 +216,17 @@ class Subproblem:
                         and np.all(cy <= upper + 1e-8 * (1.0 + np.abs(upper)))
                         and -1e-8 <= y[n] <= xhi[n] + 1e-8)  # fmt: skip
 
-        if self.backend == "daqp":
+        if self.backend == "daqp" and self.skip_daqp > 0:  # daqp keeps failing here: piqp for a while
+            self.skip_daqp -= 1
+            self.fallbacks += 1
+            y, z, ok = self._piqp(H, q, C, lower, upper, xlo, xhi)
+        elif self.backend == "daqp":
             y, z, ok = self._daqp(H, q, C, lower, upper, xlo, xhi)
-            if not (ok and feasible(y)):  # rarely, with DAQP_PROX: piqp solves that QP
+            failed = not (ok and feasible(y))
+            self.daqp_failures = self.daqp_failures + 1 if failed else 0
+            if self.daqp_failures >= DAQP_FAILURES:
+                self.skip_daqp, self.daqp_failures = DAQP_SKIP, 0
+            if failed:  # rarely, with DAQP_PROX: piqp solves that QP
                 self.fallbacks += 1
                 y, z, ok = self._piqp(H, q, C, lower, upper, xlo, xhi)
         elif self.backend == "piqp":

@@ -51,14 +51,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from planner.solvers.qp_subproblem import Point, StackedRows, Step, Subproblem, violation
+from planner.solvers.sqp_stops import ACCEPTABLE, STALLED, acceptable, stalled
 
 RHO0 = 10.0  # initial penalty (cost scaled to about 1, rows scaled to their bound's size)
 RHO_MAX = 1e6  # beyond it the QP solvers lose accuracy (v against |u|^2 / 2)
 MU0, MU_MIN, MU_MAX = 1e-3, 1e-12, 1e8  # Levenberg damping, relative to diag(H)
 ARMIJO = 1e-4
 ALPHA_MIN = 1e-4
-ACCEPTABLE_FEASIBILITY, ACCEPTABLE_DECREASE = 10.0, 1e-6  # see _acceptable
-ACCEPTABLE = "converged to the accuracy of the evaluation: no step reduces a violation this small"
 Rows = Callable[[np.ndarray, bool], tuple[np.ndarray, np.ndarray | StackedRows | None]]
 
 
@@ -256,7 +255,7 @@ def minimize_sqp(problem: SQPProblem, x0: np.ndarray, options: SQPOptions | None
                 break
             mu = max(10.0 * mu, 1e-6)
             S *= 0.5  # the secant part may be what misleads the model
-            if mu > MU_MAX and _acceptable(p, gd, dHd, opt):
+            if mu > MU_MAX and acceptable(p.theta, p.f, gd, dHd, opt.feas_tol):
                 status, message = "success", ACCEPTABLE
                 record(0.0)
                 break
@@ -285,24 +284,13 @@ def minimize_sqp(problem: SQPProblem, x0: np.ndarray, options: SQPOptions | None
         if opt.stop_feasible and p.theta <= opt.feas_tol:
             status, message = "success", "a feasible point was found"
             break
+        if stalled(history, opt.feas_tol):
+            status, message = "infeasible", STALLED
+            break
     if status != "success" and best is not None and (p.theta > opt.feas_tol or best.f < p.f):
         p = best
     state = {"S": S, "secant": secant, "rho": rho, "mu": mu}
     return SQPOutcome(p.x, status, message, it, nfev, p.f, p.theta, history, state)
-
-
-def _acceptable(p: Point, gd: float, dHd: float, opt: SQPOptions) -> bool:
-    """Whether a point no step improves is converged as far as rounding lets the rows be evaluated.
-
-    Whitened directions amplified up to 1e8 (planner.nlp.coordinates) carry about 1e-8
-    relative rounding into the rows: a violation that small can be beyond every step (the
-    minimum-time arm at K = 12 ended 4.4e-8 over, 10x its tolerance and within the dense
-    check's, and returned an earlier point 3 % slower). Acceptable (as IPOPT's acceptable
-    level): within ACCEPTABLE_FEASIBILITY x feas_tol (the dense check's tolerance) and a
-    model decrease of the cost below ACCEPTABLE_DECREASE relative to 1 + |f|.
-    """
-    small = abs(gd) + 0.5 * abs(dHd) <= ACCEPTABLE_DECREASE * (1.0 + abs(p.f))
-    return p.theta <= ACCEPTABLE_FEASIBILITY * opt.feas_tol and small
 
 
 def _with_derivatives_of(t: Point, p: Point) -> Point:

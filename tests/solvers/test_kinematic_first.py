@@ -58,3 +58,24 @@ def test_a_warm_start_is_not_staged(ur5_problem, unlimited):
     res = solve(replace(ur5_problem, torque_limits=np.maximum(0.95 * peak, 0.5)), x0=unlimited)
     assert res.status == Status.SUCCESS, res.message
     assert unlimited.cost <= res.cost <= 1.01 * unlimited.cost
+
+
+def test_kinematic_limits_that_cannot_be_met_go_to_phase_1_at_once():
+    """bravo7: 0.5 rad/s on three joints, one of them to move 1 rad in 2 s (a rest-to-rest move
+    needs at least 0.5 rad/s on average, more with smooth accelerations). The kinematic stage
+    ends "infeasible" and phase 1 names the constraints (67 iterations; 236 when the solve
+    from the cubic with every constraint ran in between).
+    """
+    robot = robots.load("bravo7_no_ee")
+    rng = np.random.default_rng(3)
+    lo = np.where(np.isfinite(robot.lower), robot.lower, -np.pi)
+    hi = np.where(np.isfinite(robot.upper), robot.upper, np.pi)
+    lo, hi = lo + 0.1 * (hi - lo), hi - 0.1 * (hi - lo)
+    for _ in range(2):  # the second seeded pair (drawn as bench_solver draws its pairs)
+        q0 = rng.uniform(lo, hi)
+        qf = np.clip(q0 + rng.uniform(-1.0, 1.0, size=q0.size), lo, hi)
+    res = solve(Problem(robot, q0, qf, tf=2.0))
+    assert res.status == Status.INFEASIBLE
+    assert "velocity_limits" in res.message and "cannot be met" in res.message
+    assert res.margins["velocity_limits"] < -0.1  # [rad/s]: a real violation, not rounding
+    assert res.nit < 120

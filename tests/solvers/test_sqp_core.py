@@ -93,3 +93,24 @@ def test_state_carries_the_secant_model_to_a_warm_start():
     again = minimize_sqp(quadratic(half_plane), out.x, SQPOptions(state=out.state))
     assert again.status == "success" and again.nit <= 2
     np.testing.assert_allclose(again.x, out.x, atol=1e-9)
+
+
+def test_a_stalled_violation_is_a_local_minimum_of_it():
+    """Less than 1 % off the worst violation over 50 iterations ends the run "infeasible"."""
+    from planner.solvers.sqp_stops import STALL_WINDOW, stalled
+
+    creeping = [(i, 1.0, 0.30 * (1.0 - 1e-4 * i), 0.1) for i in range(STALL_WINDOW + 1)]
+    assert stalled(creeping, 1e-9)  # 0.5 % in 50 iterations
+    assert not stalled(creeping[:-1], 1e-9)  # too few iterations to judge
+    halving = [(i, 1.0, 0.30 * 0.98**i, 0.1) for i in range(STALL_WINDOW + 1)]
+    assert not stalled(halving, 1e-9)  # 64 % off: still progressing
+    feasible_once = [*creeping[:10], (10, 1.0, 0.0, 0.1), *creeping[11:]]
+    assert not stalled(feasible_once, 1e-9)  # feasible within the window: not a stall
+
+
+def test_acceptable_level_needs_a_tiny_violation_and_no_cost_decrease():
+    from planner.solvers.sqp_stops import acceptable
+
+    assert acceptable(4.4e-8, 0.43, -1.5e-9, 0.0, 1e-8)  # the minimum-time arm at K = 12
+    assert not acceptable(2e-7, 0.43, -1.5e-9, 0.0, 1e-8)  # 20x the tolerance: not acceptable
+    assert not acceptable(4.4e-8, 0.43, -1e-3, 0.0, 1e-8)  # the model still predicts a decrease
