@@ -9,9 +9,10 @@ from __future__ import annotations
 
 ACCEPTABLE_FEASIBILITY, ACCEPTABLE_DECREASE = 10.0, 1e-6  # see acceptable
 STALL_WINDOW, STALL_DECREASE = 50, 0.01  # see stalled
+STALL_FLOOR = 1e-3  # ... of a violation at least this large (scaled rows: of the bound's size)
 STALLED = (
-    f"the worst violation fell by less than {STALL_DECREASE:.0%} over {STALL_WINDOW} iterations "
-    "(a local minimum of it)"
+    f"the worst violation (over {STALL_FLOOR:g} of its bound) fell by less than {STALL_DECREASE:.0%} "
+    f"over {STALL_WINDOW} iterations (a local minimum of it)"
 )
 ACCEPTABLE = "converged to the accuracy of the evaluation: no step reduces a violation this small"
 
@@ -22,12 +23,15 @@ def stalled(history: list[tuple[int, float, float, float]], feas_tol: float) -> 
     Steps that each still reduce the linearised violation a little never trip the
     "no step reduces it" test: bravo7 with torque limits below its gravity torque crept
     from 0.2683 to 0.2654 of a limit over 400 iterations (70 s) before it; phase 1 decides
-    next. Halving a violation at this rate would take over 3000 iterations.
+    next. Halving a violation at this rate would take over 3000 iterations. Only a violation
+    above STALL_FLOOR of its bound: an exact-penalty method may hover at small violations while
+    it lowers the cost (ur5, half its effort limits, free final time: 1e-6 to 4e-5 for 300
+    iterations, then converged).
     """
     if len(history) <= STALL_WINDOW:
         return False
     window = [h[2] for h in history[-STALL_WINDOW - 1 :]]
-    return min(window) > feas_tol and window[-1] > (1.0 - STALL_DECREASE) * window[0]
+    return min(window) > max(feas_tol, STALL_FLOOR) and window[-1] > (1.0 - STALL_DECREASE) * window[0]
 
 
 def acceptable(theta: float, f: float, gd: float, dHd: float, feas_tol: float) -> bool:

@@ -106,6 +106,8 @@ def test_a_stalled_violation_is_a_local_minimum_of_it():
     assert not stalled(halving, 1e-9)  # 64 % off: still progressing
     feasible_once = [*creeping[:10], (10, 1.0, 0.0, 0.1), *creeping[11:]]
     assert not stalled(feasible_once, 1e-9)  # feasible within the window: not a stall
+    hovering = [(i, 1.0 - 1e-3 * i, 2e-5, 0.1) for i in range(STALL_WINDOW + 1)]
+    assert not stalled(hovering, 1e-9)  # a small violation while the cost falls: the penalty's business
 
 
 def test_acceptable_level_needs_a_tiny_violation_and_no_cost_decrease():
