@@ -9,17 +9,21 @@ unreachable goal is recognised by a least-squares fit of the equalities alone.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from scipy.optimize import least_squares
 
 from planner.model.result import Status
 from planner.nlp.program import NLP
-from planner.solvers.certify import check_samples, ranked, violations
+from planner.solvers import sqp
+from planner.solvers.certify import check_samples, ranked, refined, violations
 from planner.solvers.common import preconditioner, stacked_equalities
 from planner.solvers.outcome import Outcome, SolveContext
 from planner.solvers.sqp import core_bounds, equality_rows, feasibility_tolerance, scaled_rows
 from planner.solvers.sqp_core import SQPOptions, SQPProblem, minimize_sqp
 
+ALONE_MAXITER, ALONE_TOL = 100, 1e-3  # per round, the effort solve that checks a torque bound alone
 PROXIMAL_WEIGHT = 1e-4  # weight of |u|^2/2, keeps the least-violation search near its start
 
 
@@ -93,16 +97,33 @@ def diagnose(nlp: NLP, ctx: SolveContext, x: np.ndarray) -> tuple[str, int, int]
     """Name what makes a problem infeasible; returns (message, nit, nfev) of the searches run.
 
     Each constraint violated at the least-violating point ``x`` is searched again on its
-    own (with the equalities): those still violated alone are the culprits. The amounts
-    quoted are those of ``x``, the trajectory the result reports.
+    own (with the equalities): those still violated alone are the culprits. A torque bound
+    still violated is checked once more by the effort solve with it alone from the plan
+    without constraints (its least violation from the cubic is often a local minimum). The
+    amounts quoted are those of ``x``, the trajectory the result reports.
     """
     nit = nfev = 0
     dense = check_samples(nlp, x, ctx.constraints)
     violated = [c for c in ctx.constraints if c.worst(dense) < -c.tolerance]
     culprits = []
+    unconstrained: np.ndarray | None = None  # the plan without any constraint (torque bounds' start)
     for c in violated:
         least = least_violation(nlp, [c], ctx)
         nit, nfev = nit + least.nit, nfev + least.nfev
+        if c.needs_dynamics and violations(nlp, least.x, [c], ctx.equalities):
+            # From the cubic, the least torque violation is often a local minimum, and from the
+            # plan without limits too (ur5, torque limits at 90 % of that plan's peaks: 6 steps);
+            # the effort solve with that bound alone from that plan (kinematic_first's second
+            # stage) met it (J 263.3), so the bound can be met alone: not a culprit.
+            if unconstrained is None:
+                plan, _ = refined(
+                    nlp, replace(ctx, constraints=[], warm=None, cold=True), ctx.guess, sqp.run, False
+                )
+                unconstrained, nit, nfev = np.asarray(plan.x, dtype=float), nit + plan.nit, nfev + plan.nfev
+            check = replace(ctx.options, maxiter=ALONE_MAXITER, tol=ALONE_TOL)  # any feasible point will do
+            alone = replace(ctx, constraints=[c], warm=None, cold=False, options=check)
+            least, _ = refined(nlp, alone, unconstrained, sqp.run, False)
+            nit, nfev = nit + least.nit, nfev + least.nfev
         if violations(nlp, least.x, [c], ctx.equalities):
             culprits.append(c)
     if culprits:

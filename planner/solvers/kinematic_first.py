@@ -19,7 +19,7 @@ stops ends the solve with its best point. If a stage ends "infeasible", phase 1 
 violation of every constraint, from the cubic guess, then phase 2 from a feasible point if
 it finds one) runs next, as after any solve that ends there, instead of the solve from the
 cubic first (bravo7, velocity limits of 0.5 rad/s that a 1 rad move in 2 s cannot keep: the
-same verdict in 5.8 s instead of 37 s; in bench_torque_limits the solve from the cubic never
+"infeasible" in 6.4 s instead of 37 s; in bench_torque_limits the solve from the cubic never
 succeeded where the stages had ended "infeasible"). A warm start (``x0``, the next K of
 terms="auto", a perturbed multi-start) keeps the basin it was given: no stages.
 """

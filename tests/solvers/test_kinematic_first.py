@@ -63,8 +63,9 @@ def test_a_warm_start_is_not_staged(ur5_problem, unlimited):
 def test_kinematic_limits_that_cannot_be_met_go_to_phase_1_at_once():
     """bravo7: 0.5 rad/s on three joints, one of them to move 1 rad in 2 s (a rest-to-rest move
     needs at least 0.5 rad/s on average, more with smooth accelerations). The kinematic stage
-    ends "infeasible" and phase 1 names the constraints (67 iterations; 236 when the solve
-    from the cubic with every constraint ran in between).
+    ends "infeasible" and phase 1 names the constraints (158 iterations with the diagnosis's
+    check of the torque bound alone; the solve from the cubic with every constraint, when it
+    ran in between, took 169 on its own).
     """
     robot = robots.load("bravo7_no_ee")
     rng = np.random.default_rng(3)
@@ -78,4 +79,29 @@ def test_kinematic_limits_that_cannot_be_met_go_to_phase_1_at_once():
     assert res.status == Status.INFEASIBLE
     assert "velocity_limits" in res.message and "cannot be met" in res.message
     assert res.margins["velocity_limits"] < -0.1  # [rad/s]: a real violation, not rounding
-    assert res.nit < 120
+    assert res.nit < 200
+
+
+def test_a_torque_bound_that_can_be_met_alone_is_not_blamed_alone():
+    """ur5, seeded move: velocity and acceleration limits at 85 % of the plan's peaks and torque
+    limits at 90 % of its sample peaks. Each set alone is met (the torque limits alone: J 263.3);
+    together the solve ends "infeasible". The diagnosis used to say the torque limits "cannot be
+    met even without the other constraints" (the least torque violation from the cubic is a local
+    minimum); checked by the effort solve with that bound alone, it now says they cannot be met
+    together.
+    """
+    robot = robots.load("ur5")
+    rng = np.random.default_rng(5)
+    lo, hi = robot.lower + 0.1 * (robot.upper - robot.lower), robot.upper - 0.1 * (robot.upper - robot.lower)
+    q0 = rng.uniform(lo, hi)
+    qf = np.clip(q0 + rng.uniform(-1.0, 1.0, size=q0.size), lo, hi)
+    plan = solve(Problem(robot, q0, qf, tf=2.0))
+    t = np.linspace(0.0, 2.0, 801)
+    velocity, accel = (np.abs(plan.trajectory(t, order)).max(axis=0) for order in (1, 2))
+    torque = np.maximum(0.9 * np.abs(plan.tau).max(axis=0), 0.5)
+    alone = solve(Problem(robot, q0, qf, tf=2.0, torque_limits=torque))
+    assert alone.status == Status.SUCCESS
+    res = solve(Problem(robot, q0, qf, tf=2.0, velocity_limits=np.maximum(0.85 * velocity, 0.05),
+                        accel_limits=np.maximum(0.85 * accel, 0.05), torque_limits=torque))  # fmt: skip
+    assert res.status == Status.INFEASIBLE
+    assert "cannot be met together" in res.message and "even without" not in res.message
