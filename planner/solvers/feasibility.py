@@ -59,7 +59,8 @@ def least_violation(nlp: NLP, constraints: list, ctx: SolveContext) -> Outcome:
     whitened step u (x = x0 + P u) that keeps the search near its start. The core's
     elastic QP subproblem is exactly this problem's: at penalty rho it minimises the
     linearised worst violation, and "infeasible" is its local minimum. It stops at the
-    first feasible iterate (any feasible point will do for phase 2). A start that
+    first feasible iterate (any feasible point will do for phase 2), then, if the dense check
+    finds violations between the constraint points, again with those instants added. A start that
     passes the dense check is returned as is. Ends "success" if the point passes the
     dense check, else "infeasible": the violations left there are the honest measure of
     how far the problem is from feasible.
@@ -79,16 +80,30 @@ def least_violation(nlp: NLP, constraints: list, ctx: SolveContext) -> Outcome:
         return objective(x), metric @ (x - x0), metric
 
     eq = equality_rows(nlp, equalities, x0)
-    problem = SQPProblem(nlp.nx, objective, derivatives, scaled_rows(nlp, constraints), eq, *core_bounds(nlp))
     settings = SQPOptions(
         maxiter=ctx.options.maxiter or 500, tol=1e-12,
         feas_tol=feasibility_tolerance(constraints, equalities), stop_feasible=True,
     )  # fmt: skip
-    out = minimize_sqp(problem, x0, settings)
-    x = np.asarray(out.x, dtype=float)
+    x, nit, nfev, rows_nlp = x0, 0, 0, nlp
+    window = 1.0 / (nlp.problem.samples - 1)
+    for _ in range(ctx.options.refine + 1):  # the rows at the samples, then where the dense check fails
+        rows = scaled_rows(rows_nlp, constraints)
+        problem = SQPProblem(nlp.nx, objective, derivatives, rows, eq, *core_bounds(nlp))
+        out = minimize_sqp(problem, x, settings)
+        x, nit, nfev = np.asarray(out.x, dtype=float), nit + out.nit, nfev + out.nfev
+        dense = check_samples(rows_nlp, x, constraints)
+        if out.status != "success" or all(c.worst(dense) >= -c.tolerance for c in constraints):
+            break
+        # Feasible at the constraint points, not between them (a velocity peak between
+        # samples: kinova's state box left 6e-4 rad/s, and velocity limits were blamed alone).
+        found = np.concatenate([c.violation_points(dense, window) for c in constraints])
+        points = np.setdiff1d(found, rows_nlp.extra_s)
+        if not points.size:
+            break
+        rows_nlp = rows_nlp.with_extra_points(points)
     feasible = not violations(nlp, x, constraints, equalities)
     return Outcome(
-        x=x, status=Status.SUCCESS if feasible else Status.INFEASIBLE, nit=int(out.nit), nfev=int(out.nfev),
+        x=x, status=Status.SUCCESS if feasible else Status.INFEASIBLE, nit=int(nit), nfev=int(nfev),
         message="no trajectory of this form meets every constraint; this one violates them least",
     )  # fmt: skip
 
