@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 import robots
+from benchmarks.common.moves import random_moves
 from planner import Problem, solve
 from planner.io import write_json_atomic
 from planner.model.paper import example1
@@ -56,16 +57,7 @@ def cases(quick: bool) -> list[tuple[str, Problem, list[str]]]:
 def random_pairs(name: str, count: int, seed: int) -> list[Problem]:
     """``count`` seeded start/goal pairs inside the joint limits (see the module docstring)."""
     robot = robots.load(name)
-    rng = np.random.default_rng(seed)
-    lo = np.where(np.isfinite(robot.lower), robot.lower, -np.pi)
-    hi = np.where(np.isfinite(robot.upper), robot.upper, np.pi)
-    lo, hi = lo + 0.1 * (hi - lo), hi - 0.1 * (hi - lo)
-    out = []
-    for _ in range(count):
-        q0 = rng.uniform(lo, hi)
-        qf = np.clip(q0 + rng.uniform(-1.0, 1.0, size=q0.size), lo, hi)
-        out.append(Problem(robot, q0, qf, tf=2.0))
-    return out
+    return [Problem(robot, q0, qf, tf=2.0) for q0, qf in random_moves(robot, count, seed)]
 
 
 def measure(problem: Problem, method: str, repeats: int) -> dict:

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 import robots
+from benchmarks.common.moves import random_moves
 from planner import Problem, solve
 from planner.dynamics.inverse import inverse_dynamics
 from planner.io import write_json_atomic
@@ -29,18 +30,6 @@ from planner.solvers import kinematic_first
 
 RESULTS = Path(__file__).resolve().parent / "results" / "torque_limits.json"
 FRACTIONS = (0.95, 0.8)
-
-
-def pairs(robot: robots.Robot, count: int, seed: int = 7) -> list[tuple[np.ndarray, np.ndarray]]:
-    rng = np.random.default_rng(seed)
-    lo = np.where(np.isfinite(robot.lower), robot.lower, -np.pi)
-    hi = np.where(np.isfinite(robot.upper), robot.upper, np.pi)
-    lo, hi = lo + 0.1 * (hi - lo), hi - 0.1 * (hi - lo)
-    out = []
-    for _ in range(count):
-        q0 = rng.uniform(lo, hi)
-        out.append((q0, np.clip(q0 + rng.uniform(-1.0, 1.0, size=q0.size), lo, hi)))
-    return out
 
 
 def peak_torques(robot: robots.Robot, res, instants: int = 801) -> np.ndarray:
@@ -73,7 +62,7 @@ def main() -> None:
     print(f"{'robot':<6} {'pair':>4} {'frac':>5} {'unlimited':>10} | {'direct':>22} | {'staged':>22}")
     for name in args.robots.split(","):
         robot = robots.load(name)
-        for k, (q0, qf) in enumerate(pairs(robot, args.pairs)):
+        for k, (q0, qf) in enumerate(random_moves(robot, args.pairs, seed=7)):
             free = solve(Problem(robot, q0, qf, tf=2.0, torque_limits=False))
             peak = peak_torques(robot, free)
             for frac in FRACTIONS:

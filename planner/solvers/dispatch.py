@@ -280,11 +280,11 @@ def _solve_certified(nlp: NLP, ctx: SolveContext) -> tuple[Outcome, NLP]:
     for round_ in range(ctx.options.resample + 1):
         if round_:
             nlp = NLP(replace(problem, samples=2 * nlp.problem.samples - 1))
-        staged = None
+        stages = None
         if not round_ and kinematic_first.applies(ctx):  # torque bounds by continuation
-            staged, staged_nlp, nit, nfev = kinematic_first.staged(nlp, ctx, backend, screened)
-        if staged is not None:
-            res, nlp = staged, staged_nlp
+            stages, stages_nlp, nit, nfev = kinematic_first.staged(nlp, ctx, backend, screened)
+        if stages is not None:
+            res, nlp = stages, stages_nlp
         else:
             res, nlp = refined(nlp, ctx, x, backend, screened)
             nit, nfev = nit + res.nit, nfev + res.nfev

@@ -127,15 +127,15 @@ def diagnose(nlp: NLP, ctx: SolveContext, x: np.ndarray) -> tuple[str, int, int]
         nit, nfev = nit + least.nit, nfev + least.nfev
         if c.needs_dynamics and violations(nlp, least.x, [c], ctx.equalities):
             # From the cubic, the least torque violation is often a local minimum, and from the
-            # plan without limits too (ur5, torque limits at 90 % of that plan's peaks: 6 steps);
-            # the effort solve with that bound alone from that plan (kinematic_first's second
-            # stage) met it (J 263.3), so the bound can be met alone: not a culprit.
+            # plan without limits too (ur5, torque limits at 90 % of that plan's peaks: stuck
+            # after 6 steps), while the effort solve with the bound alone from that plan (as
+            # kinematic_first's second stage) meets it. Neither check reports to the callback.
+            quiet = replace(ctx.options, callback=None)
             if unconstrained is None:
-                plan, _ = refined(
-                    nlp, replace(ctx, constraints=[], warm=None, cold=True), ctx.guess, sqp.run, False
-                )
+                free = replace(ctx, constraints=[], warm=None, cold=True, options=quiet)
+                plan, _ = refined(nlp, free, ctx.guess, sqp.run, False)
                 unconstrained, nit, nfev = np.asarray(plan.x, dtype=float), nit + plan.nit, nfev + plan.nfev
-            check = replace(ctx.options, maxiter=ALONE_MAXITER, tol=ALONE_TOL)  # any feasible point will do
+            check = replace(quiet, maxiter=ALONE_MAXITER, tol=ALONE_TOL)  # any feasible point will do
             alone = replace(ctx, constraints=[c], warm=None, cold=False, options=check)
             least, _ = refined(nlp, alone, unconstrained, sqp.run, False)
             nit, nfev = nit + least.nit, nfev + least.nfev

@@ -18,7 +18,7 @@ runs as before, from the cubic guess with every constraint; a stage the time lim
 stops ends the solve with its best point. If a stage ends "infeasible", phase 1 (least
 violation of every constraint, from the cubic guess, then phase 2 from a feasible point if
 it finds one) runs next, as after any solve that ends there, instead of the solve from the
-cubic first (bravo7, velocity limits of 0.5 rad/s that a 1 rad move in 2 s cannot keep: the
+cubic first (bravo7, velocity limits of 0.5 rad/s that a 1 rad move in 2 s cannot keep:
 "infeasible" in 6.4 s instead of 37 s; in bench_torque_limits the solve from the cubic never
 succeeded where the stages had ended "infeasible"). A warm start (``x0``, the next K of
 terms="auto", a perturbed multi-start) keeps the basin it was given: no stages.
@@ -39,7 +39,7 @@ METHODS = frozenset({"sqp"})  # the back-ends staged (slsqp and trust-constr: th
 
 
 def applies(ctx: SolveContext) -> bool:
-    """Whether this solve is staged: cold, a staged back-end, a torque bound and other rows or none."""
+    """Whether this solve is staged: cold (no x0), a staged back-end, a torque bound among its constraints."""
     return ctx.cold and ctx.options.method in METHODS and any(c.needs_dynamics for c in ctx.constraints)
 
 

@@ -22,11 +22,11 @@ def stalled(history: list[tuple[int, float, float, float]], feas_tol: float) -> 
 
     Steps that each still reduce the linearised violation a little never trip the
     "no step reduces it" test: bravo7 with torque limits below its gravity torque crept
-    from 0.2683 to 0.2654 of a limit over 400 iterations (70 s) before it; phase 1 decides
+    from 0.2683 to 0.2654 of a limit over 360 iterations (70 s) before it; phase 1 decides
     next. Halving a violation at this rate would take over 3000 iterations. Only a violation
     above STALL_FLOOR of its bound: an exact-penalty method may hover at small violations while
-    it lowers the cost (ur5, half its effort limits, free final time: 1e-6 to 4e-5 for 300
-    iterations, then converged).
+    it lowers the cost (ur5, half its effort limits, free final time: 1e-6 to 4e-5 while the
+    cost fell, converged after 304 iterations; without the floor it ended "failed").
     """
     if len(history) <= STALL_WINDOW:
         return False

@@ -2,9 +2,8 @@
 
 from __future__ import annotations
 
-import numpy as np
-
 import robots
+from benchmarks.common.moves import random_moves
 from planner import Problem, solve
 from planner.model.result import Status
 
@@ -16,12 +15,7 @@ def test_velocity_limits_met_alone_are_not_blamed_alone():
     limit between two of them (6e-4 rad/s): it now adds those instants and searches again.
     """
     robot = robots.load("kinova")
-    rng = np.random.default_rng(5)
-    lo = np.where(np.isfinite(robot.lower), robot.lower, -np.pi)  # as bench_solver draws its pairs
-    hi = np.where(np.isfinite(robot.upper), robot.upper, np.pi)
-    lo, hi = lo + 0.1 * (hi - lo), hi - 0.1 * (hi - lo)
-    q0 = rng.uniform(lo, hi)
-    qf = np.clip(q0 + rng.uniform(-1.0, 1.0, size=q0.size), lo, hi)
+    q0, qf = random_moves(robot, 1, seed=5)[0]
     assert solve(Problem(robot, q0, qf, tf=2.0)).status == Status.SUCCESS  # velocity limits alone: met
     res = solve(Problem(robot, q0, qf, tf=2.0, state_box=True))
     assert res.status == Status.INFEASIBLE  # 6e-4 rad/s over, a local verdict (measured; not proven)

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 import robots
+from benchmarks.common.moves import random_moves
 from planner import Problem, solve
 from planner.model.result import Status
 
@@ -68,13 +69,7 @@ def test_kinematic_limits_that_cannot_be_met_go_to_phase_1_at_once():
     ran in between, took 169 on its own).
     """
     robot = robots.load("bravo7_no_ee")
-    rng = np.random.default_rng(3)
-    lo = np.where(np.isfinite(robot.lower), robot.lower, -np.pi)
-    hi = np.where(np.isfinite(robot.upper), robot.upper, np.pi)
-    lo, hi = lo + 0.1 * (hi - lo), hi - 0.1 * (hi - lo)
-    for _ in range(2):  # the second seeded pair (drawn as bench_solver draws its pairs)
-        q0 = rng.uniform(lo, hi)
-        qf = np.clip(q0 + rng.uniform(-1.0, 1.0, size=q0.size), lo, hi)
+    q0, qf = random_moves(robot, 2, seed=3)[1]
     res = solve(Problem(robot, q0, qf, tf=2.0))
     assert res.status == Status.INFEASIBLE
     assert "velocity_limits" in res.message and "cannot be met" in res.message
@@ -91,10 +86,7 @@ def test_a_torque_bound_that_can_be_met_alone_is_not_blamed_alone():
     together.
     """
     robot = robots.load("ur5")
-    rng = np.random.default_rng(5)
-    lo, hi = robot.lower + 0.1 * (robot.upper - robot.lower), robot.upper - 0.1 * (robot.upper - robot.lower)
-    q0 = rng.uniform(lo, hi)
-    qf = np.clip(q0 + rng.uniform(-1.0, 1.0, size=q0.size), lo, hi)
+    q0, qf = random_moves(robot, 1, seed=5)[0]
     plan = solve(Problem(robot, q0, qf, tf=2.0))
     t = np.linspace(0.0, 2.0, 801)
     velocity, accel = (np.abs(plan.trajectory(t, order)).max(axis=0) for order in (1, 2))

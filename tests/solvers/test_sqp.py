@@ -236,7 +236,7 @@ def test_an_idle_torque_bound_sits_out_until_a_round_breaks_it(ur5_problem, ur5_
 
 @pytest.mark.parametrize("terms", [11, 12])
 def test_minimum_time_converges_at_many_terms(terms):
-    """The two-link arm's joint 1 alone, |tau| <= 10 N m, 90 deg rest to rest, J = tf.
+    """bench_min_time's case: the two-link arm's joint 1 alone, |tau| <= 10 N m, 90 deg rest to rest, J = tf.
 
     Bang-bang is exact here, T* = 2 sqrt(theta I / L); a smooth series approaches it
     slowly (bench_min_time: 0.35 % above at K = 11, 0.30 % at K = 12). At K = 12 the last
@@ -245,19 +245,11 @@ def test_minimum_time_converges_at_many_terms(terms):
     ends at the acceptable level, certified by the dense check. At K = 11 the torque bound,
     idle at the 3 s guess, once sat out the round that found the fastest motion (tf stayed 3 s).
     """
-    from planner.model.resolution import min_samples
+    from benchmarks.bench_min_time import exact_time, run
 
     robot = robots.load("two-link", joints=["joint1"])
-    problem = Problem(
-        robot, [0.0], [np.pi / 2], tf=3.0, tf_range=(0.1, 5.0), terms=terms,
-        samples=max(101, min_samples(terms)), torque_limits=10.0, costs={"effort": 0.0, "time": 1.0},
-    )  # fmt: skip
-    res = solve(problem)
-    import pinocchio as pin
-
-    mass_matrix = pin.crba(robot.model, robot.model.createData(), robot.configuration(np.zeros((1, 1)))[0])
-    inertia = float(mass_matrix[0, 0])  # constant: joint 2 is locked
-    t_star = 2.0 * np.sqrt((np.pi / 2) * inertia / 10.0)
-    assert res.status == Status.SUCCESS, res.message
-    assert res.margins["torque_limits"] >= -1e-6
-    assert t_star < res.tf < 1.004 * t_star
+    t_star = exact_time(robot)[2]
+    row = run(robot, "sqp", terms, 101, t_star)
+    assert row["status"] == "success"
+    assert row["torque_margin"] >= -1e-6
+    assert t_star < row["tf"] < 1.004 * t_star
