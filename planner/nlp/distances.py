@@ -62,7 +62,7 @@ class DistanceConstraint(PathConstraint):
         """Solver rows: only the ``active`` (sample, pair) entries are evaluated."""
         q = smp.q[self._rows(smp, True)]
         dist, _ = self.scene.distances(q, self.pairs, derivatives=True, mask=active)
-        m = dist - self.clearance - self.backoff()[None, :]
+        m = dist - self.clearance - self.solver_backoff(smp)
         return m.ravel() if active is None else m[active]
 
     def jacobian(self, smp: Samples, active: np.ndarray | None = None) -> np.ndarray:

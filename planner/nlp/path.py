@@ -20,6 +20,7 @@ import numpy as np
 from planner.nlp.program import Samples
 
 BACKOFF = 0.1  # share of the tolerance the solver keeps as margin at its points (see backoff)
+TAPER_S = 0.01  # ... tapered to 0 over this much normalised time next to a fixed boundary sample
 UNITS = {"q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "qddd": "rad/s^3", "tau": "N m"}
 
 
@@ -93,9 +94,28 @@ class PathConstraint:
         """
         return np.full(self.columns, BACKOFF * self.tolerance)
 
+    def solver_backoff(self, smp: Samples) -> np.ndarray:
+        """The backoff (rows, columns) asked at the solver's rows: :meth:`backoff` x (d / TAPER_S)^3
+        within TAPER_S of a fixed boundary sample (d the normalised time to it), else x 1.
+
+        At a fixed end the margin is what the boundary conditions make it, often 0 (a state
+        box starts and ends on its bound) and it grows like t^2 or t^3 from there: a full
+        backoff at points close to that end asks for more than any trajectory gives, and
+        the solver stalls at a violation of a tenth of the tolerance (40 seeded ur5, panda,
+        kinova and z1 moves with the state box: 23 failed or "infeasible"). The dense check
+        still reads the true margins there.
+        """
+        s = np.asarray(smp.s, dtype=float)[self._rows(smp, True)]
+        share = np.ones(s.size)
+        if self.fixed_start:
+            share = np.minimum(share, np.clip(s / TAPER_S, 0.0, 1.0) ** 3)
+        if self.fixed_end:
+            share = np.minimum(share, np.clip((1.0 - s) / TAPER_S, 0.0, 1.0) ** 3)
+        return share[:, None] * self.backoff()[None, :]
+
     def margins(self, smp: Samples, active: np.ndarray | None = None) -> np.ndarray:
-        """Solver rows: margins less :meth:`backoff` at the used samples, of the ``active`` entries."""
-        m = self.margin_matrix(smp, solver=True) - self.backoff()[None, :]
+        """Solver rows: margins less :meth:`solver_backoff` at the used samples, of the ``active`` entries."""
+        m = self.margin_matrix(smp, solver=True) - self.solver_backoff(smp)
         return m.ravel() if active is None else m[active]
 
     def jacobian(self, smp: Samples, active: np.ndarray | None = None) -> np.ndarray:

@@ -20,7 +20,8 @@ the basin on non-convex cases: without sqp's approach stage, 1 took panda to SLS
 and the approach stage reaches 670.41.) Merit: the exact penalty
 phi = f + rho theta (theta the worst violation). rho is raised ("steering") until
 the step gets most of the least linearised violation; when no step can reduce the
-violation twice in a row, the status is "infeasible" (a local minimum of it).
+violation twice in a row, the status is "infeasible" (a local minimum of it), or
+"success" at the acceptable level if it is within rounding (:func:`acceptable`).
 
 Globalisation: backtracking line search on phi (Armijo on the model's predicted
 reduction), with one second-order correction of the full step (the Maratos effect
@@ -212,6 +213,10 @@ def minimize_sqp(problem: SQPProblem, x0: np.ndarray, options: SQPOptions | None
             break
         if stuck and p.theta > opt.feas_tol:
             stalls += 1
+            if stalls >= 2 and acceptable(p.theta, p.f, gd, dHd, opt.feas_tol):
+                status, message = "success", ACCEPTABLE  # a violation within rounding of the rows
+                record(0.0)
+                break
             if stalls >= 2:  # twice in a row (once could be the damping's doing)
                 status, message = "infeasible", "no step reduces the worst violation (a local minimum of it)"
                 record(0.0)

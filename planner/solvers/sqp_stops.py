@@ -40,7 +40,10 @@ def acceptable(theta: float, f: float, gd: float, dHd: float, feas_tol: float) -
     Whitened directions amplified up to 1e8 (planner.nlp.coordinates) carry about 1e-8
     relative rounding into the rows: a violation that small can be beyond every step (the
     minimum-time arm at K = 12 ended 4.4e-8 over, 10x its tolerance and within the dense
-    check's, and returned an earlier point 3 % slower). Acceptable (as IPOPT's acceptable
+    check's, and returned an earlier point 3 % slower). The same when no step reduces the
+    violation (elsewhere "infeasible"): panda with the state box stopped 3e-8 over, where
+    the rows next to a fixed end have Jacobians of 1e-5, and returned the cubic guess,
+    1772 instead of 1218. Acceptable (as IPOPT's acceptable
     level): within ACCEPTABLE_FEASIBILITY x feas_tol (the dense check's tolerance) and a
     model decrease of the cost below ACCEPTABLE_DECREASE relative to 1 + |f|.
     """

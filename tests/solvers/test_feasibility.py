@@ -2,21 +2,42 @@
 
 from __future__ import annotations
 
-import robots
-from benchmarks.common.moves import random_moves
-from planner import Problem, solve
+from dataclasses import replace
+
+import numpy as np
+
+from planner.model.paper import example1
 from planner.model.result import Status
+from planner.nlp.assembly import problem_constraints, problem_costs, problem_equalities
+from planner.nlp.program import NLP
+from planner.solvers.certify import violations
+from planner.solvers.feasibility import least_violation
+from planner.solvers.outcome import Options, SolveContext
+
+SHARE = 0.9  # velocity limits at this share of the cubic guess's peak: the guess violates them
 
 
-def test_velocity_limits_met_alone_are_not_blamed_alone():
-    """kinova, a seeded move with the state box: velocity limits alone can be met (the plan without
-    the box meets them), so the diagnosis must not say they cannot be met without the others.
-    Phase 1 used to stop at the first point feasible at the samples, which broke the velocity
-    limit between two of them (6e-4 rad/s): it now adds those instants and searches again.
+def test_phase_one_adds_the_instants_between_points_until_the_dense_check_passes():
+    """Example 1 with velocity limits below the cubic's peak: the first feasible iterate at the
+    constraint points breaks the limit between two of them (with no refine round phase 1 says
+    "infeasible", which is false); the refine rounds add those instants and end certified.
+    (kinova with the state box was blamed so, velocity limits alone, by 6e-4 rad/s.)
     """
-    robot = robots.load("kinova")
-    q0, qf = random_moves(robot, 1, seed=5)[0]
-    assert solve(Problem(robot, q0, qf, tf=2.0)).status == Status.SUCCESS  # velocity limits alone: met
-    res = solve(Problem(robot, q0, qf, tf=2.0, state_box=True))
-    assert res.status == Status.INFEASIBLE  # 6e-4 rad/s over, a local verdict (measured; not proven)
-    assert "cannot be met together" in res.message and "even without" not in res.message
+    base = example1("unconstrained")
+    nlp = NLP(base)
+    traj = nlp.trajectory(nlp.initial_guess())
+    peak = np.abs(traj(np.linspace(traj.t0, traj.tf, 1001), 1)).max(axis=0)
+    problem = replace(base, velocity_limits=SHARE * peak)
+    nlp, constraints = NLP(problem), problem_constraints(problem)
+    assert violations(nlp, nlp.initial_guess(), constraints)  # phase 1 has work to do
+    outcomes = {}
+    for refine in (0, 10):
+        ctx = SolveContext(
+            problem_costs(problem), constraints, problem_equalities(problem), Options("sqp", refine=refine),
+            1.0, nlp.initial_guess(),
+        )  # fmt: skip
+        outcomes[refine] = least_violation(nlp, constraints, ctx)
+    assert outcomes[0].status == Status.INFEASIBLE  # feasible at the points only
+    assert violations(nlp, outcomes[0].x, constraints)
+    assert outcomes[10].status == Status.SUCCESS
+    assert not violations(nlp, outcomes[10].x, constraints)
