@@ -68,6 +68,7 @@ bench: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/python -m benchmarks.bench_peers
 	$(BIN)/python benchmarks/bench_min_time.py
 	$(BIN)/python -m benchmarks.bench_torque_limits
+	$(BIN)/python -m benchmarks.bench_reliability
 
 clean:
 	rm -rf $(VENV) $(PEERS_VENV) build *.egg-info .pytest_cache .ruff_cache

@@ -141,9 +141,27 @@ def diagnose(nlp: NLP, ctx: SolveContext, x: np.ndarray) -> tuple[str, int, int]
             nit, nfev = nit + least.nit, nfev + least.nfev
         if violations(nlp, least.x, [c], ctx.equalities):
             culprits.append(c)
+    form = of_this_form(nlp)
     if culprits:
         names = ", ".join(c.name for c in culprits)
         text = "; ".join(c.describe(dense) for c in culprits)
-        return f"{text} ({names} cannot be met even without the other constraints)", nit, nfev
+        return f"{text} ({names} cannot be met even without the other constraints {form})", nit, nfev
     together = "; ".join(v.text for v in ranked(nlp, x, ctx.constraints, ctx.equalities))
-    return f"{together} (these constraints cannot be met together)", nit, nfev
+    return f"{together} (these constraints cannot be met together {form})", nit, nfev
+
+
+def of_this_form(nlp: NLP) -> str:
+    """What the verdict is about, and what may change it: the basis's K and the final time.
+
+    The search is local and within the basis: bravo7 (0.5 rad/s velocity limits) has moves that
+    no K = 2 plan in 2 s keeps within them, while K = 5 or a free final time does.
+    """
+    p = nlp.problem
+    if nlp.free_time:
+        lo, hi = p.tf_range
+        time = f"tf in [{lo:g}, {hi:g}] s"
+        hint = "more terms may"
+    else:
+        time = f"tf = {p.tf:g} s"
+        hint = "more terms or a longer (or free) final time may"
+    return f"by a plan with K = {p.terms} Fourier terms and {time}; {hint}"

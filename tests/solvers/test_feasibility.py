@@ -6,6 +6,9 @@ from dataclasses import replace
 
 import numpy as np
 
+import robots
+from benchmarks.common.moves import random_moves
+from planner import Problem, solve
 from planner.model.paper import example1
 from planner.model.result import Status
 from planner.nlp.assembly import problem_constraints, problem_costs, problem_equalities
@@ -41,3 +44,16 @@ def test_phase_one_adds_the_instants_between_points_until_the_dense_check_passes
     assert violations(nlp, outcomes[0].x, constraints)
     assert outcomes[10].status == Status.SUCCESS
     assert not violations(nlp, outcomes[10].x, constraints)
+
+
+def test_an_infeasible_verdict_names_the_basis_and_time_it_is_about():
+    """bravo7 (0.5 rad/s velocity limits), a seeded move of the reliability benchmark: no K = 2
+    plan in 2 s keeps the velocity limits, and the message says so, not that they cannot be met
+    at all; K = 5 meets them, as the message suggests it may."""
+    robot = robots.load("bravo7_no_ee")
+    q0, qf = random_moves(robot, 2, 11)[1]
+    res = solve(Problem(robot, q0, qf, tf=2.0))
+    assert res.status == Status.INFEASIBLE
+    assert "velocity_limits cannot be met even without the other constraints" in res.message
+    assert "by a plan with K = 2 Fourier terms and tf = 2 s; more terms or a longer" in res.message
+    assert solve(Problem(robot, q0, qf, tf=2.0, terms=5)).status == Status.SUCCESS
