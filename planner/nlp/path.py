@@ -101,8 +101,8 @@ class PathConstraint:
         At a fixed end the margin is what the boundary conditions make it, often 0 (a state
         box starts and ends on its bound) and it grows like t^2 or t^3 from there: a full
         backoff at points close to that end asks for more than any trajectory gives, and
-        the solver stalls at a violation of a tenth of the tolerance (40 seeded ur5, panda,
-        kinova and z1 moves with the state box: 23 failed or "infeasible"). The dense check
+        the solver stalls at a violation of a tenth of the tolerance (seeded ur5, panda,
+        kinova and z1 moves with the state box: 21 of 40 "failed" or "infeasible"). The dense check
         still reads the true margins there.
         """
         s = np.asarray(smp.s, dtype=float)[self._rows(smp, True)]

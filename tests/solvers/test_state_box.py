@@ -2,7 +2,7 @@
 
 A state box starts and ends on its bound (q0 and qf are its faces), so its margin next to
 a fixed end grows from 0 like t^2 or t^3: the full backoff asked at points close to that
-end could not be met, and 23 of 40 seeded ur5, panda, kinova and z1 moves ended "failed"
+end could not be met, and 21 of 40 seeded ur5, panda, kinova and z1 moves ended "failed"
 (returning the cubic guess) or "infeasible". The costs below are the local optima the
 solver reaches (measured; rel 1e-3 leaves room for rounding on another CPU, far below the
 gaps between the optima found and the cubic's cost).
