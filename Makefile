@@ -39,14 +39,18 @@ demo: $(DEMO_STAMP)
 	$(BIN)/python examples/paper_example1.py
 
 # The suite runs once with one BLAS thread, then the solver and geometry tests again with two:
-# a plan must not depend on the thread count. NO_BROWSER=1 skips the browser tests on purpose.
+# a plan must not depend on the thread count. Left out of the second pass: the process-pool and
+# multi-start mechanics (their tasks run with one BLAS thread whatever the environment says) and
+# the derivative checks (no solve). NO_BROWSER=1 skips the browser tests on purpose.
+TWO_THREAD_SKIP = $(addprefix --ignore=tests/,solvers/test_executor.py solvers/test_multistart.py \
+	solvers/test_starts_user_costs.py nlp/test_gradients.py nlp/test_coordinates.py nlp/test_extrema.py)
 test: $(STAMP)
 	@bash .ci/ensure-browser
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
 	$(BIN)/lint-imports
 	OPENBLAS_NUM_THREADS=1 $(BIN)/python -m pytest -q
-	OPENBLAS_NUM_THREADS=2 $(BIN)/python -m pytest -q tests/solvers tests/geometry tests/nlp
+	OPENBLAS_NUM_THREADS=2 $(BIN)/python -m pytest -q tests/solvers tests/geometry tests/nlp $(TWO_THREAD_SKIP)
 
 browser:
 	@bash .ci/ensure-browser
