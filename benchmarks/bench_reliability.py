@@ -31,6 +31,7 @@ import pinocchio as pin
 import robots
 from benchmarks.common.moves import random_moves
 from planner import Problem, solve
+from planner.dynamics.kinematics import frame_id, frame_pose
 from planner.io import write_json_atomic
 from planner.model.targets import FrameTarget, ViaPoint
 
@@ -41,9 +42,7 @@ SEED, TF_S, TIME_LIMIT_S = 11, 2.0, 60.0
 
 
 def _placement(robot: robots.Robot, q: np.ndarray, frame: str) -> pin.SE3:
-    data = robot.model.createData()
-    pin.framesForwardKinematics(robot.model, data, robot.configuration(np.asarray(q, dtype=float))[0])
-    return data.oMf[robot.model.getFrameId(frame)].copy()
+    return frame_pose(robot, robot.model.createData(), np.asarray(q, dtype=float), frame_id(robot, frame))
 
 
 def problem(robot: robots.Robot, q0: np.ndarray, qf: np.ndarray, setting: str) -> Problem:

@@ -109,6 +109,22 @@ def bisected(points: np.ndarray, worst: np.ndarray, window: float, finest: float
     return mids[near & (np.diff(points) > 2.0 * finest)]
 
 
+def added_points(nlp: NLP, dense: Samples, constraints: list) -> np.ndarray:
+    """Where the next round adds constraint points after the dense check ``dense`` of ``nlp``'s plan.
+
+    The grid points within one sample interval of each local worst violation, and the
+    midpoints :func:`bisected` adds near the worst instants; none ``nlp`` already has.
+    """
+    problem = nlp.problem
+    window = 1.0 / (problem.samples - 1)  # one sample interval either side
+    found = [c.violation_points(dense, window) for c in constraints]
+    worst = np.concatenate([c.worst_instants(dense) for c in constraints])
+    known = np.union1d(nlp.grid, np.concatenate([nlp.extra_s, *found]))
+    finest = 1.0 / (16 * (problem.samples - 1) * problem.check_factor)  # 1/16 of the check grid's
+    found.append(bisected(known, worst, 0.5 * window, finest))
+    return np.setdiff1d(np.concatenate(found), nlp.extra_s)
+
+
 def idle_dynamics(c: PathConstraint, rows: Samples, sticky: np.ndarray) -> bool:
     """True for a screened (torque) bound whose every row is far from it at the round's start.
 
@@ -137,7 +153,7 @@ def refined(
     with the points added. ``screened=False`` hands the back-end every row (sqp: its
     working set screens them, exactly) but those of an idle torque bound (:func:`idle_dynamics`).
     """
-    problem, constraints = nlp.problem, ctx.constraints
+    constraints = ctx.constraints
     dynamics = needs_dynamics(constraints)
     objective = Objective(nlp, ctx.costs, ctx.scale)
     nit = nfev = 0
@@ -184,13 +200,7 @@ def refined(
         if unseen:  # discard the round: its point, and the points its violations would add
             x = start
             continue
-        window = 1.0 / (problem.samples - 1)  # one sample interval either side
-        found = [c.violation_points(dense, window) for c in constraints]
-        worst = np.concatenate([c.worst_instants(dense) for c in constraints])
-        known = np.union1d(nlp.grid, np.concatenate([nlp.extra_s, *found]))
-        finest = 1.0 / (16 * (problem.samples - 1) * problem.check_factor)  # 1/16 of the check grid's
-        found.append(bisected(known, worst, 0.5 * window, finest))
-        points = np.setdiff1d(np.concatenate(found), nlp.extra_s)
+        points = added_points(nlp, dense, constraints)
         if points.size:
             nlp = nlp.with_extra_points(points)
         start = x

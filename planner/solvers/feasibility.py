@@ -17,7 +17,7 @@ from scipy.optimize import least_squares
 from planner.model.result import Status
 from planner.nlp.program import NLP
 from planner.solvers import sqp
-from planner.solvers.certify import check_samples, ranked, refined, violations
+from planner.solvers.certify import added_points, check_samples, ranked, refined, violations
 from planner.solvers.common import preconditioner, stacked_equalities
 from planner.solvers.outcome import Outcome, SolveContext
 from planner.solvers.sqp import core_bounds, equality_rows, feasibility_tolerance, scaled_rows
@@ -85,7 +85,6 @@ def least_violation(nlp: NLP, constraints: list, ctx: SolveContext) -> Outcome:
         feas_tol=feasibility_tolerance(constraints, equalities), stop_feasible=True,
     )  # fmt: skip
     x, nit, nfev, rows_nlp = x0, 0, 0, nlp
-    window = 1.0 / (nlp.problem.samples - 1)
     for _ in range(ctx.options.refine + 1):  # the rows at the samples, then where the dense check fails
         rows = scaled_rows(rows_nlp, constraints)
         problem = SQPProblem(nlp.nx, objective, derivatives, rows, eq, *core_bounds(nlp))
@@ -96,8 +95,7 @@ def least_violation(nlp: NLP, constraints: list, ctx: SolveContext) -> Outcome:
             break
         # Feasible at the constraint points, not between them (a velocity peak between
         # samples: kinova's state box left 6e-4 rad/s, and velocity limits were blamed alone).
-        found = np.concatenate([c.violation_points(dense, window) for c in constraints])
-        points = np.setdiff1d(found, rows_nlp.extra_s)
+        points = added_points(rows_nlp, dense, constraints)  # as the solve's own refinement
         if not points.size:
             break
         rows_nlp = rows_nlp.with_extra_points(points)

@@ -59,6 +59,7 @@ RHO_MAX = 1e6  # beyond it the QP solvers lose accuracy (v against |u|^2 / 2)
 MU0, MU_MIN, MU_MAX = 1e-3, 1e-12, 1e8  # Levenberg damping, relative to diag(H)
 ARMIJO = 1e-4
 ALPHA_MIN = 1e-4
+NO_STEP = "no step reduces the worst violation (a local minimum of it)"
 Rows = Callable[[np.ndarray, bool], tuple[np.ndarray, np.ndarray | StackedRows | None]]
 
 
@@ -213,12 +214,11 @@ def minimize_sqp(problem: SQPProblem, x0: np.ndarray, options: SQPOptions | None
             break
         if stuck and p.theta > opt.feas_tol:
             stalls += 1
-            if stalls >= 2 and acceptable(p.theta, p.f, gd, dHd, opt.feas_tol):
-                status, message = "success", ACCEPTABLE  # a violation within rounding of the rows
-                record(0.0)
-                break
             if stalls >= 2:  # twice in a row (once could be the damping's doing)
-                status, message = "infeasible", "no step reduces the worst violation (a local minimum of it)"
+                if acceptable(p.theta, p.f, gd, dHd, opt.feas_tol):  # a violation within rounding
+                    status, message = "success", ACCEPTABLE
+                else:
+                    status, message = "infeasible", NO_STEP
                 record(0.0)
                 break
             mu = max(10.0 * mu, 1e-6)
