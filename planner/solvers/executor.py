@@ -134,7 +134,7 @@ class InProcessExecutor(Executor):
 
 
 def _noop() -> None:
-    """A process that does nothing: starting one waits until the forkserver has imported PRELOAD."""
+    """A task that does nothing: a worker's first one waits until the worker is up."""
 
 
 class ProcessExecutor(Executor):
@@ -186,12 +186,12 @@ class ProcessExecutor(Executor):
         return self._live
 
     def _warm(self, pool) -> None:
-        """The boot thread: the forkserver (it imports PRELOAD), then the worker processes themselves."""
+        """The boot thread: the worker processes (a cold forkserver first imports PRELOAD).
+
+        Submitting starts them; a no-op process of its own would cost a fork (0.1 s beside
+        a running solve) when the server is warm, and wait no longer when it is cold.
+        """
         try:
-            if self.start_method == "forkserver":
-                proc = self._context().Process(target=_noop)
-                proc.start()
-                proc.join()
             for future in [pool.submit(_noop) for _ in range(self.processes)]:
                 future.result()
         except Exception:  # the pool was stopped meanwhile (Ctrl-C): nothing to warm
