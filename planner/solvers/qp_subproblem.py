@@ -12,7 +12,21 @@ start, incompatible rows). It is whitened (d = L^-T u, Hk = L L^T) so the QP sol
 sees the identity Hessian, and it sees only a working set of rows: those active at
 the previous subproblem and the most violated now; the solution is checked against
 every row's linearisation, violated rows join and the QP is solved again. The last
-QP is thus exactly the QP over all rows, at the price of a few tens of them.
+QP is thus exactly the QP over all rows, at the price of a few tens of them. The rows
+that join are the most violated, max(n, 20) after each of the first GROW_AFTER QPs
+and then twice as many after each next one: a step that crosses thousands of
+near-duplicate rows of neighbouring points (a state box after certification: 2,200 of
+ur10's 23,076) then needs about fifteen QPs, where a fixed number ran out of rounds
+(MAX_GENERATION) and failed the subproblem again and again (bench_reliability's ur10
+state-box move 2: 6.8 s -> 1.3 s). Doubling from the first round instead is as fast
+there but changes the path of solves that never needed it (z1's K = 5 move 0: 84 -> 283
+iterations to the same cost, a crawl along its limits).
+
+The elastic variable reaches the solvers as v = theta w, w in [0, 1]. Unscaled, its
+bound at a point on its equalities to 1e-10 was 1e-10 wide, the size of the solvers'
+own tolerance: daqp called such QPs infeasible and piqp ran out of iterations, both on
+167 of the 492 subproblems of xarm7's pose goal in bench_reliability, each a lost
+iteration (325 iterations, 14.7 s; scaled, 75 iterations, 1.6 s, the same cost).
 
 Back-ends (measured on the 61 subproblems of the README ur5 problem, 9-142 rows, 37
 variables, one thread): daqp (dual active set) 0.36 ms a QP, piqp (dense interior
@@ -33,6 +47,7 @@ from scipy.linalg import cholesky, solve_triangular
 
 QP_TOL = 1e-10  # primal tolerance of the subproblems, scaled units
 MAX_GENERATION = 60  # working-set rounds per subproblem
+GROW_AFTER = 8  # rounds adding max(n, 20) rows; each later round adds twice the previous one's
 BIG = 1e20  # "no bound" for the QP solvers
 QP_BACKENDS = ("daqp", "piqp", "proxsuite")
 # daqp's proximal-point outer iterations (weight relative to the whitened, identity Hessian):
@@ -158,7 +173,7 @@ class Subproblem:
             member[self.working[self.working < m]] = True
             member[violated] = True
             rows = np.flatnonzero(member)
-        for _ in range(MAX_GENERATION):
+        for generation in range(MAX_GENERATION):
             if rows.size == 0 and ne == 0 and bounded.size == 0:
                 u, v, z, ok = -gw, 0.0, np.empty(0), True
             else:
@@ -173,7 +188,8 @@ class Subproblem:
             bad = np.flatnonzero((lin_all < -10 * QP_TOL * (1.0 + np.abs(p.g))) & ~member)
             if bad.size == 0:
                 break
-            bad = bad[np.argsort(lin_all[bad], kind="stable")][: max(n, 20)]
+            joining = max(n, 20) << max(0, generation - GROW_AFTER)
+            bad = bad[np.argsort(lin_all[bad], kind="stable")][:joining]
             member[bad] = True
             rows = np.flatnonzero(member)
         else:
@@ -188,15 +204,17 @@ class Subproblem:
         return Step(d, v, True, rows, lam, lam_eq)
 
     def _qp(self, p: Point, gw, Jw, Jhw, Wb, bounded, rho, lo, hi, rows):
-        """The whitened elastic QP in (u, v); returns (u, v, multipliers of its rows, ok)."""
+        """The whitened elastic QP in (u, v = span w), 0 <= w <= 1 (module docstring); returns
+        (u, v, multipliers of its rows, ok)."""
         n, ne, nr, nb = p.x.size, p.h.size, rows.size, bounded.size
+        span = p.theta if p.theta > 0 else 1.0  # theta = 0: w's bounds are [0, 0]
         C = np.zeros((nr + 2 * ne + nb, n + 1))
         lower = np.full(C.shape[0], -BIG)
         upper = np.full(C.shape[0], BIG)
-        C[:nr, :n], C[:nr, n], lower[:nr] = Jw, 1.0, -p.g[rows]
+        C[:nr, :n], C[:nr, n], lower[:nr] = Jw, span, -p.g[rows]
         if ne:
-            C[nr : nr + ne, :n], C[nr : nr + ne, n], lower[nr : nr + ne] = Jhw, 1.0, -p.h
-            C[nr + ne : nr + 2 * ne, :n], C[nr + ne : nr + 2 * ne, n] = Jhw, -1.0
+            C[nr : nr + ne, :n], C[nr : nr + ne, n], lower[nr : nr + ne] = Jhw, span, -p.h
+            C[nr + ne : nr + 2 * ne, :n], C[nr + ne : nr + 2 * ne, n] = Jhw, -span
             upper[nr + ne : nr + 2 * ne] = -p.h
         if nb:
             C[nr + 2 * ne :, :n] = Wb
@@ -204,10 +222,10 @@ class Subproblem:
             upper[nr + 2 * ne :] = np.where(np.isfinite(hi[bounded]), hi[bounded] - p.x[bounded], BIG)
         H = np.eye(n + 1)
         H[n, n] = 1e-12
-        q = np.append(gw, rho)
+        q = np.append(gw, rho * span)
         xlo = np.full(n + 1, -BIG)
         xhi = np.full(n + 1, BIG)
-        xlo[n], xhi[n] = 0.0, max(p.theta, 0.0)
+        xlo[n], xhi[n] = 0.0, 1.0 if p.theta > 0 else 0.0
         self.qp_solves += 1
 
         def feasible(y: np.ndarray) -> bool:  # the QP solver's answer meets its own rows
@@ -234,7 +252,7 @@ class Subproblem:
         else:
             y, z, ok = self._proxsuite(H, q, C, lower, upper, xlo, xhi, rows)
         ok = ok and feasible(y)
-        return y[:n].copy(), min(max(float(y[n]), 0.0), xhi[n]), z, ok
+        return y[:n].copy(), span * min(max(float(y[n]), 0.0), xhi[n]), z, ok
 
     def _proxsuite(self, H, q, C, lower, upper, xlo, xhi, rows):
         from proxsuite import proxqp

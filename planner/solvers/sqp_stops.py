@@ -43,7 +43,8 @@ def acceptable(theta: float, f: float, gd: float, dHd: float, feas_tol: float) -
     check's, and returned an earlier point 3 % slower). The same when no step reduces the
     violation (elsewhere "infeasible"): panda with the state box stopped 3e-8 over, where
     the rows next to a fixed end have Jacobians of 1e-5, and returned the cubic guess,
-    1772 instead of 1218. Acceptable (as IPOPT's acceptable
+    1772 instead of 1218 (since the elastic variable is scaled for the QP solvers,
+    planner.solvers.qp_subproblem, it converges). Acceptable (as IPOPT's acceptable
     level): within ACCEPTABLE_FEASIBILITY x feas_tol (the dense check's tolerance) and a
     model decrease of the cost below ACCEPTABLE_DECREASE relative to 1 + |f|.
     """

@@ -23,11 +23,10 @@ from planner.nlp.assembly import problem_constraints
 from planner.nlp.path import TAPER_S
 from planner.nlp.program import NLP
 from planner.solvers.certify import violations
-from planner.solvers.sqp_stops import ACCEPTABLE
 
 CASES = [  # robot, seed of random_moves, pair, cost reached, the cost main returned before (status)
     ("ur5", 5, 0, 2216.644, 4351.276),  # "failed from a feasible start": the cubic guess
-    ("panda", 7, 2, 1218.051, 1772.371),  # the same; now at the acceptable level (3e-8 over)
+    ("panda", 7, 2, 1218.051, 1772.371),  # the same; then at the acceptable level (3e-8 over)
     ("kinova", 5, 0, 277.412, 368.484),  # "infeasible" (velocity and box "cannot be met together")
     ("z1", 7, 0, 121.999, 121.999),  # "failed": no step removed a violation of 7e-8
 ]
@@ -44,8 +43,9 @@ def test_state_box_moves_are_certified(name, seed, pair, cost, before):
     assert res.cost <= before * (1 + 1e-3)
     nlp = NLP(problem)
     assert not violations(nlp, nlp.pack(res.trajectory), problem_constraints(problem))  # the dense check
-    if name == "panda":
-        assert ACCEPTABLE in res.message
+    # Fully converged: the two that stopped at the acceptable level (3e-8 and 7e-8 over) had
+    # QPs the solvers failed on, with the elastic variable's bound as small (qp_subproblem).
+    assert res.message == "converged: stationary and feasible"
 
 
 def test_backoff_tapers_next_to_fixed_ends_only():
