@@ -12,7 +12,8 @@
    the cubic start ends in a worse local optimum: 16 starts in this process and on 2
    workers (this process + 1 worker process), the first call of a fresh process (the
    forkserver boots) and later calls, against two "16 single-start times": 16 x the cubic
-   start's time, and the 16 starts solved one after the other (their serial time). The
+   start's time (3 solves just before and 3 just after the 2-worker run, median), and the 16
+   starts solved one after the other (their serial time). The
    machine is shared: the runs are interleaved R times (medians and minima), and the parallel
    capacity available at the time (a pure-Python loop on 1 and 2 processes) is printed.
 4. Batch: the same problems on local worker processes and on a Dask LocalCluster
@@ -258,7 +259,7 @@ def timed_solve(problem: Problem, **kwargs):
 
 
 def multistart(directory: Path, starts: int, repeats: int, wait_idle_s: float = 0.0) -> dict:
-    """Repeats of: the cubic start (median of 5), the starts serially (with and without budget), on 2 workers.
+    """Repeats of: the starts serially (with and without budget), on 2 workers between 3 + 3 cubic starts.
 
     Each repeat's ratios use that repeat's times only (the other users come and go);
     its capacity is the lower of the ones measured just before and just after it.
@@ -269,12 +270,16 @@ def multistart(directory: Path, starts: int, repeats: int, wait_idle_s: float = 
     rows, floor = [], ms.LIMIT_FLOOR
     for _ in range(repeats):
         before = wait_for_capacity(wait_idle_s)
-        cubic_s = float(np.median([timed_solve(problem)[1] for _ in range(5)]))
         serial, serial_s = timed_solve(problem, starts=starts, seed=0, workers=1)
         ms.LIMIT_FLOOR = 0  # no budget: every start runs to its end
         unbudgeted, no_budget_s = timed_solve(problem, starts=starts, seed=0, workers=1)
         ms.LIMIT_FLOOR = floor
+        # The cubic start's time just before and just after the 2-worker run: the machine's
+        # speed drifts by up to 1.7x within a repeat (0.11-0.20 s in one run).
+        cubic = [timed_solve(problem)[1] for _ in range(3)]
         warm, warm_s = timed_solve(problem, starts=starts, seed=0, workers=2)
+        cubic += [timed_solve(problem)[1] for _ in range(3)]
+        cubic_s = float(np.median(cubic))
         fresh = json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
         cold_s = fresh[0]["wall_s"]
         row = {"capacity": min(before, capacity()), "cubic_s": cubic_s, "serial_s": serial_s,
@@ -316,8 +321,9 @@ def multistart_section(report: dict, starts: int, repeats: int, wait_idle_s: flo
         f"optima {m['distinct_costs']}"
     )
     print(
-        f"   {n}xC: {n} x the cubic start's time (median of 5); S: the {n} starts one after the other "
-        "(budget on); cap: speed-up 2 processes got in a pure-Python loop around the repeat"
+        f"   {n}xC: {n} x the cubic start's time (median of 3 just before and 3 just after the 2-worker "
+        f"run); S: the {n} starts one after the other (budget on); cap: speed-up 2 processes got in a "
+        "pure-Python loop around the repeat"
     )
     c = f"/{n}xC"
     print(f"   cap   cubic   serial ({c})  no budget ({c} /S)  2 workers ({c} /S)  first call ({c} /S)")
