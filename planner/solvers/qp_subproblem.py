@@ -15,10 +15,11 @@ every row's linearisation, violated rows join and the QP is solved again. The la
 QP is thus exactly the QP over all rows, at the price of a few tens of them. The rows
 that join are the most violated, max(n, 20) after each of the first GROW_AFTER QPs
 and then twice as many after each next one: a step that crosses thousands of
-near-duplicate rows of neighbouring points (a state box after certification: 2,200 of
-ur10's 23,076) then needs about fifteen QPs, where a fixed number ran out of rounds
-(MAX_GENERATION) and failed the subproblem again and again (bench_reliability's ur10
-state-box move 2: 6.8 s -> 1.3 s). Doubling from the first round instead is as fast
+near-duplicate rows of neighbouring points then needs a few more QPs, where a fixed
+number ran out of rounds (MAX_GENERATION) and failed the subproblem again and again
+(bench_reliability's ur10 state-box move 2 after certification: 60 rounds of 36 of its
+23,076 rows were too few, five times; now its largest subproblem takes 17 QPs and
+4,657 rows, and the solve 1.1 s instead of 6.6 s). Doubling from the first round instead is as fast
 there but changes the path of solves that never needed it (z1's K = 5 move 0: 84 -> 283
 iterations to the same cost, a crawl along its limits).
 

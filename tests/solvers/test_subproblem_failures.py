@@ -35,11 +35,11 @@ def outcomes(monkeypatch) -> list[bool]:
 @pytest.mark.parametrize(
     ("name", "setting", "pair", "cost"),
     [
-        # After certification a step crosses about 2,200 of 23,076 near-duplicate state-box rows
+        # After certification a step crosses thousands of 23,076 near-duplicate state-box rows
         # next to the ends: adding a fixed number of rows per round, 5 subproblems ran out of rounds.
         ("ur10", "state_box", 2, 10416.2158),
         # On its goal equalities to 1e-10, the QP's slab |h + Jh d| <= v was as thin as the solvers'
-        # tolerance: 167 of 492 subproblems failed (325 iterations; now about a hundred).
+        # tolerance: 167 of 492 subproblems failed (325 iterations; now 75).
         ("xarm7", "goal_pose", 0, 24.33345),
     ],
 )
