@@ -10,7 +10,7 @@ back as +inf, so a saved failing case replays exactly.
 from __future__ import annotations
 
 import copy
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -177,17 +177,21 @@ class Problem:
         )
 
     @classmethod
-    def from_dict(cls, doc: object, path: object = "<dict>") -> Problem:
+    def from_dict(
+        cls, doc: object, path: object = "<dict>", load_robot: Callable[..., Robot] | None = None
+    ) -> Problem:
         """A Problem from its JSON document, reloading its robot by spec (``path`` names it in errors).
 
         Every key is checked (:mod:`planner.model.problem_file`); keys left out take the defaults.
+        ``load_robot(spec=..., joints=..., reference=...)`` loads the robot (default
+        :func:`robots.load`; worker processes pass a cache of the robots they loaded).
         """
         import robots
 
         checked = Document.of(doc, PROBLEM_WHAT, path, PROBLEM_FORMAT, VERSION)  # type: ignore[arg-type]
         spec = read_robot(checked)
         try:
-            robot = robots.load(**spec)
+            robot = (load_robot or robots.load)(**spec)
         except InvalidInputError as exc:
             raise type(exc)(f"{PROBLEM_WHAT} '{path}': {exc}") from None
         fields = read_problem(checked, robot.joints)

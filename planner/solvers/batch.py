@@ -1,7 +1,8 @@
 """``batch(problems)``: plan many problems on local worker processes or a Dask cluster.
 
 Each problem travels as its saved document (:meth:`Problem.to_dict`, the format
-of ``Problem.save``) and is rebuilt, robot included, where it is solved; a
+of ``Problem.save``) and is rebuilt where it is solved, each robot loaded once per
+worker (:mod:`planner.solvers.rebuild`); a
 problem that raises there (an unknown robot, a bad field) or whose worker dies
 becomes a ``failed`` item with its message, and the others are unaffected.
 Items come back in the order of ``problems`` whatever the number of workers,
@@ -11,17 +12,16 @@ trajectory file then, so an interrupted batch keeps what had finished).
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from functools import lru_cache
 from typing import Any
 
 from planner.model.problem import Problem
 from planner.model.result import Result
 from planner.solvers.dispatch import solve
 from planner.solvers.executor import Outcome, make_executor
+from planner.solvers.rebuild import problem_of
 
 FAILED = "failed"
 
@@ -67,16 +67,11 @@ class BatchTask:
     error: str | None = None
 
 
-@lru_cache(maxsize=16)
-def _problem_of(text: str) -> Problem:
-    return Problem.from_dict(json.loads(text))
-
-
 def run_problem(task: BatchTask) -> Result:
     """Rebuild the problem and solve it; runs in a worker."""
     if task.error is not None:
         raise ValueError(task.error)
-    problem = _problem_of(json.dumps(task.document, sort_keys=True))
+    problem = problem_of(task.document)  # robots loaded once per worker (planner.solvers.rebuild)
     search = Problem.search_options(task.document)  # a document's terms = "auto"
     return task.solve_one(problem, **{**task.options, **search})
 

@@ -25,10 +25,8 @@ tie - is the same for a given seed whatever the number of workers.
 
 from __future__ import annotations
 
-import json
 import time
 from dataclasses import dataclass, field, replace
-from functools import lru_cache
 from typing import Any
 
 import numpy as np
@@ -42,6 +40,7 @@ from planner.model.search import StartOutcome
 from planner.nlp.program import NLP
 from planner.solvers.auto_terms import AutoTerms, SolveOne, solve_auto_terms
 from planner.solvers.executor import Executor, Outcome, make_executor
+from planner.solvers.rebuild import problem_of
 
 SPREAD = 0.5  # amplitude of the first term, as a fraction of the joint's motion
 MIN_SPAN_RAD = 0.5  # a joint that barely moves is still perturbed by this much motion [rad]
@@ -116,8 +115,9 @@ class StartTask:
     """One start, as run by the caller or a worker.
 
     The problem travels to another process as its document (``Problem.to_dict``, a
-    kB, not the Pinocchio model) and a worker rebuilds it once (1.5 s for ur5) (:func:`_problem_of`),
-    however many starts it runs; the caller uses the object itself.
+    kB, not the Pinocchio model) and a worker rebuilds it once, however many starts it
+    runs, loading each robot once (:mod:`planner.solvers.rebuild`); the caller uses the
+    object itself.
     """
 
     problem: Problem | dict
@@ -133,17 +133,11 @@ class StartTask:
         return state
 
 
-@lru_cache(maxsize=8)
-def _problem_of(text: str) -> Problem:
-    """A worker loads each problem (and its robot) once, however many starts it runs."""
-    return Problem.from_dict(json.loads(text))
-
-
 def run_start(task: StartTask) -> Result:
     """Solve one start (terms="auto" if ``task.auto``); runs in the caller or a worker."""
     problem = task.problem
     if isinstance(problem, dict):
-        problem = _problem_of(json.dumps(problem, sort_keys=True))
+        problem = problem_of(problem)
     if task.auto is not None:
         return solve_auto_terms(problem, task.solve_one, task.auto, x0=task.x0, **task.options)
     return task.solve_one(problem, x0=task.x0, **task.options)
