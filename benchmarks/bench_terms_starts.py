@@ -9,15 +9,18 @@
    of the gap K = 2 -> collocation closed, the collocation solved from our K = 2 plan in
    the same run (skipped with --quick).
 3. Multi-start on a 3-link arm in a vertical plane (gravity), K = 3 on 201 samples, where
-   the cubic start ends in a worse local optimum: 16 starts in this process and on 2
-   workers (this process + 1 worker process), the first call of a fresh process (the
-   forkserver boots) and later calls, against two "16 single-start times": 16 x the cubic
-   start's time (3 solves just before and 3 just after the 2-worker run, median), and the 16
+   the cubic start ends in a worse local optimum: 16 starts in this process, on 2
+   workers (this process + 1 worker process, started for the call: the first call of a
+   fresh process, where the forkserver boots, and later calls) and on a kept
+   WorkerPool(2) (2 processes started once), against two "16 single-start times": 16 x the cubic
+   start's time (3 solves just before and 3 just after the 2-worker runs, median), and the 16
    starts solved one after the other (their serial time). The
    machine is shared: the runs are interleaved R times (medians and minima), and the parallel
    capacity available at the time (a pure-Python loop on 1 and 2 processes) is printed.
 4. Batch: the same problems on local worker processes and on a Dask LocalCluster
    (2 worker processes): wall time and the overhead per problem.
+5. Batch of seeded ur5 moves (a robot whose meshes take 1 s to load): workers=1,
+   workers=2 and a kept WorkerPool(2), wall times against the sum of the solve times.
 
 Writes benchmarks/results/terms_starts.json (with machine info).
 """
@@ -41,7 +44,7 @@ sys.path.insert(0, str(ROOT))
 
 import robots  # noqa: E402
 from benchmarks.common.evaluate import Case, evaluate  # noqa: E402
-from planner import Problem, solve  # noqa: E402
+from planner import Problem, WorkerPool, solve  # noqa: E402
 from planner.model.basis import Trajectory  # noqa: E402
 from planner.model.paper import example1  # noqa: E402
 from planner.solvers import multistart as ms  # noqa: E402
@@ -268,29 +271,17 @@ def multistart(directory: Path, starts: int, repeats: int, wait_idle_s: float = 
     cmd = [sys.executable, __file__, "--child", str(directory / "three_link.urdf"), str(starts)]
     solve(problem, starts=2, seed=0, workers=2)  # this process's forkserver is up: "warm" from here on
     rows, floor = [], ms.LIMIT_FLOOR
-    for _ in range(repeats):
-        before = wait_for_capacity(wait_idle_s)
-        serial, serial_s = timed_solve(problem, starts=starts, seed=0, workers=1)
-        ms.LIMIT_FLOOR = 0  # no budget: every start runs to its end
-        unbudgeted, no_budget_s = timed_solve(problem, starts=starts, seed=0, workers=1)
-        ms.LIMIT_FLOOR = floor
-        # The cubic start's time just before and just after the 2-worker run: the machine's
-        # speed drifts by up to 1.7x within a repeat (0.11-0.20 s in one run).
-        cubic = [timed_solve(problem)[1] for _ in range(3)]
-        warm, warm_s = timed_solve(problem, starts=starts, seed=0, workers=2)
-        cubic += [timed_solve(problem)[1] for _ in range(3)]
-        cubic_s = float(np.median(cubic))
-        fresh = json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
-        cold_s = fresh[0]["wall_s"]
-        row = {"capacity": min(before, capacity()), "cubic_s": cubic_s, "serial_s": serial_s,
-               "serial_no_budget_s": no_budget_s, "warm_s": warm_s, "cold_s": cold_s}  # fmt: skip
-        for key in ("serial_no_budget", "serial", "cold", "warm"):
-            row[f"{key}_to_16_cubic"] = row[f"{key}_s"] / (starts * cubic_s)
-            row[f"{key}_to_serial"] = row[f"{key}_s"] / serial_s
-        rows.append(row)
+    with WorkerPool(2) as pool:  # kept for every repeat, as a program planning many moves would
+        solve(problem, starts=2, seed=0, pool=pool)  # its processes are up and have loaded the robot
+        for _ in range(repeats):
+            row, (serial, unbudgeted, warm, kept, fresh) = _multistart_repeat(
+                problem, starts, cmd, pool, wait_idle_s, floor
+            )
+            rows.append(row)
     quiet = max(rows, key=lambda r: r["capacity"])
     costs = [s.cost for s in serial.starts]
     same = costs == [s.cost for s in warm.starts] == fresh[0]["costs"] == fresh[1]["costs"]
+    same = same and costs == [s.cost for s in kept.starts]
     cubic = solve(problem)
     return {
         "starts": starts,
@@ -310,6 +301,31 @@ def multistart(directory: Path, starts: int, repeats: int, wait_idle_s: float = 
     }
 
 
+def _multistart_repeat(problem, starts, cmd, pool, wait_idle_s, floor) -> tuple[dict, tuple]:
+    """One repeat of :func:`multistart`: its row of times and ratios, and its Results."""
+    before = wait_for_capacity(wait_idle_s)
+    serial, serial_s = timed_solve(problem, starts=starts, seed=0, workers=1)
+    ms.LIMIT_FLOOR = 0  # no budget: every start runs to its end
+    unbudgeted, no_budget_s = timed_solve(problem, starts=starts, seed=0, workers=1)
+    ms.LIMIT_FLOOR = floor
+    # The cubic start's time just before and just after the 2-worker runs: the machine's
+    # speed drifts by up to 1.7x within a repeat (0.11-0.20 s in one run).
+    cubic = [timed_solve(problem)[1] for _ in range(3)]
+    warm, warm_s = timed_solve(problem, starts=starts, seed=0, workers=2)
+    kept, pool_s = timed_solve(problem, starts=starts, seed=0, pool=pool)
+    cubic += [timed_solve(problem)[1] for _ in range(3)]
+    cubic_s = float(np.median(cubic))
+    fresh = json.loads(subprocess.run(cmd, capture_output=True, text=True, check=True).stdout)
+    cold_s = fresh[0]["wall_s"]
+    row = {"capacity": min(before, capacity()), "cubic_s": cubic_s, "serial_s": serial_s,
+           "serial_no_budget_s": no_budget_s, "warm_s": warm_s, "pool_s": pool_s,
+           "cold_s": cold_s}  # fmt: skip
+    for key in ("serial_no_budget", "serial", "cold", "warm", "pool"):
+        row[f"{key}_to_16_cubic"] = row[f"{key}_s"] / (starts * cubic_s)
+        row[f"{key}_to_serial"] = row[f"{key}_s"] / serial_s
+    return row, (serial, unbudgeted, warm, kept, fresh)
+
+
 def multistart_section(report: dict, starts: int, repeats: int, wait_idle_s: float) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         m = multistart(Path(tmp), starts, repeats, wait_idle_s)
@@ -326,19 +342,24 @@ def multistart_section(report: dict, starts: int, repeats: int, wait_idle_s: flo
         "pure-Python loop around the repeat"
     )
     c = f"/{n}xC"
-    print(f"   cap   cubic   serial ({c})  no budget ({c} /S)  2 workers ({c} /S)  first call ({c} /S)")
+    print(
+        f"   cap   cubic   serial ({c})  no budget ({c} /S)  workers=2 ({c} /S)  kept pool ({c} /S)  "
+        f"first call ({c} /S)"
+    )
     for r in m["repeats"]:
         cells = [
             f"{r['capacity']:.2f}  {r['cubic_s']:.3f}  {r['serial_s']:5.2f} ({r['serial_to_16_cubic']:.2f})"
         ]
-        for key in ("serial_no_budget", "warm", "cold"):
+        for key in ("serial_no_budget", "warm", "pool", "cold"):
             cells.append(f"{r[key + '_s']:5.2f} ({r[key + '_to_16_cubic']:.2f} {r[key + '_to_serial']:.2f})")
-        print("   " + "        ".join(cells))
+        print("   " + "      ".join(cells))
     q, med = m["quietest_repeat"], m["median_ratios"]
-    print(
-        f"   2 workers, quietest repeat (cap {q['capacity']:.2f}): {q['warm_to_16_cubic']:.2f} x {n}xC, "
-        f"{q['warm_to_serial']:.2f} x S; medians {med['warm_to_16_cubic']:.2f}, {med['warm_to_serial']:.2f}"
-    )
+    for key, label in (("warm", "workers=2 (a new pool per call)"), ("pool", "a kept WorkerPool(2)")):
+        print(
+            f"   {label}, quietest repeat (cap {q['capacity']:.2f}): {q[key + '_to_16_cubic']:.2f} x {n}xC, "
+            f"{q[key + '_to_serial']:.2f} x S; medians {med[key + '_to_16_cubic']:.2f}, "
+            f"{med[key + '_to_serial']:.2f}"
+        )
     print(
         f"   sum of the starts' solve times: {m['sum_start_solve_s']:.2f} s (no budget "
         f"{m['sum_start_solve_no_budget_s']:.2f} s, same plan: {m['same_plan_budget_or_not']}); "
@@ -382,6 +403,31 @@ def batch_overhead(count: int) -> dict:
     return out
 
 
+def batch_arm(count: int) -> dict:
+    """``count`` seeded ur5 moves (meshes load in 1 s): workers=1, workers=2, a kept pool's second call."""
+    import planner
+    from benchmarks.common.moves import random_moves
+
+    robot = robots.load("ur5")
+    docs = [Problem(robot, q0, qf, tf=2.0).to_dict() for q0, qf in random_moves(robot, count, 3)]
+    out: dict = {"robot": "ur5", "problems": count}
+    runs = {}
+    for key, kwargs in (("serial", {"workers": 1}), ("workers_2", {"workers": 2})):
+        clock = time.perf_counter()
+        runs[key] = planner.batch(docs, **kwargs)
+        out[f"{key}_wall_s"] = time.perf_counter() - clock
+    with WorkerPool(2) as pool:
+        clock = time.perf_counter()
+        planner.batch(docs, pool=pool)
+        out["pool_first_wall_s"] = time.perf_counter() - clock
+        clock = time.perf_counter()
+        runs["pool"] = planner.batch(docs, pool=pool)
+        out["pool_wall_s"] = time.perf_counter() - clock
+    out["sum_solve_s"] = sum(i.solve_time_s for i in runs["serial"])
+    out["identical_costs"] = len({tuple(i.cost for i in items) for items in runs.values()}) == 1
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="no ur5, 8 starts, 1 repeat, 4 batch problems")
@@ -416,6 +462,14 @@ def main() -> None:
         )
     else:
         print("; Dask not installed")
+    a = batch_arm(4 if args.quick else 8)
+    report["batch_ur5"] = a
+    print(
+        f"5. Batch of {a['problems']} ur5 moves ({a['sum_solve_s']:.2f} s of solving): workers=1 "
+        f"{a['serial_wall_s']:.2f} s, workers=2 {a['workers_2_wall_s']:.2f} s, a kept WorkerPool(2) "
+        f"{a['pool_first_wall_s']:.2f} s on its first call and {a['pool_wall_s']:.2f} s on the next; "
+        f"same costs: {a['identical_costs']}"
+    )
     report["machine"]["load_average_end"] = os.getloadavg()
     out = ROOT / "benchmarks" / "results" / "terms_starts.json"
     out.parent.mkdir(parents=True, exist_ok=True)

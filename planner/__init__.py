@@ -22,6 +22,7 @@ if TYPE_CHECKING:
     from planner.model.targets import FrameTarget, ViaPoint
     from planner.solvers.batch import batch
     from planner.solvers.dispatch import METHODS, solve
+    from planner.solvers.pool import WorkerPool
 
 _LAZY = {
     "Trajectory": "planner.model.basis",
@@ -38,6 +39,7 @@ _LAZY = {
     "METHODS": "planner.solvers.dispatch",
     "solve": "planner.solvers.dispatch",
     "batch": "planner.solvers.batch",
+    "WorkerPool": "planner.solvers.pool",
 }
 
 __all__ = [
@@ -57,6 +59,7 @@ __all__ = [
     "TerminalCost",
     "Trajectory",
     "ViaPoint",
+    "WorkerPool",
     "batch",
     "solve",
 ]

@@ -20,7 +20,8 @@ from typing import Any
 from planner.model.problem import Problem
 from planner.model.result import Result
 from planner.solvers.dispatch import solve
-from planner.solvers.executor import Outcome, make_executor
+from planner.solvers.executor import Outcome
+from planner.solvers.pool import WorkerPool, executor_for
 from planner.solvers.rebuild import problem_of
 
 FAILED = "failed"
@@ -90,6 +91,7 @@ def batch_items(
     *,
     client: Any = None,
     workers: int | None = None,
+    pool: WorkerPool | None = None,
     names: Sequence[str] | None = None,
     on_item: Callable[[BatchItem], None] | None = None,
     **options,
@@ -102,6 +104,7 @@ def batch_items(
         solve_one: the single solve.
         client: a ``dask.distributed.Client``; default local worker processes.
         workers: local worker processes (default: all cores; 1: this process).
+        pool: a :class:`~planner.solvers.pool.WorkerPool` kept by the caller instead.
         names: one name per problem for the items (default "problem-<i>").
         on_item: called with each item as soon as it finishes (any order).
         options: passed to every solve (method, maxiter, ...).
@@ -120,7 +123,7 @@ def batch_items(
         if on_item is not None:
             on_item(item_of(outcome, names[outcome.index]))
 
-    with make_executor(workers, client) as executor:
+    with executor_for(workers, client, pool) as executor:
         outcomes = executor.run(run_problem, tasks, on_outcome=report)
     return [item_of(o, names[o.index]) for o in outcomes]
 
@@ -129,12 +132,14 @@ def batch(
     problems: Sequence[Problem | dict],
     client: Any = None,
     workers: int | None = None,
+    pool: WorkerPool | None = None,
     **options,
 ) -> list[BatchItem]:
     """Plan many problems with :func:`planner.solve` (``options``: method, maxiter, ...), in order.
 
-    Local worker processes by default (all cores; ``workers=1``: this process), or
-    the Dask cluster of ``client`` (a ``dask.distributed.Client``). A problem that
-    raises or whose worker dies is a ``failed`` item; the others are still planned.
+    Local worker processes by default (all cores; ``workers=1``: this process), the
+    processes of ``pool`` (a :class:`planner.WorkerPool`, left running), or the Dask
+    cluster of ``client`` (a ``dask.distributed.Client``). A problem that raises or
+    whose worker dies is a ``failed`` item; the others are still planned.
     """
-    return batch_items(problems, solve, client=client, workers=workers, **options)
+    return batch_items(problems, solve, client=client, workers=workers, pool=pool, **options)

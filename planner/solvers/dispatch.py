@@ -71,6 +71,7 @@ def solve(
     seed: int = 0,
     workers: int | None = None,
     client: Any = None,
+    pool: Any = None,
     callback: Callable[[int, float, float, float], None] | None = None,
     time_limit: float | None = None,
 ) -> Result:
@@ -97,7 +98,9 @@ def solve(
         starts: the cubic guess plus ``starts - 1`` perturbations seeded by ``seed``, on
             ``workers`` local processes (default all cores; 1: this process) or the Dask
             cluster of ``client``; the best plan that succeeded is kept, ``Result.starts``
-            has every start (:mod:`planner.solvers.multistart`).
+            has every start (:mod:`planner.solvers.multistart`). ``pool``: a
+            :class:`planner.WorkerPool` the caller keeps instead of ``workers`` (its
+            processes and the robots they loaded serve every call; :mod:`planner.solvers.pool`).
         callback: sqp only: ``callback(iteration, cost, violation, step)`` once per
             iteration, numbered across rounds (and across K with ``terms="auto"``): the
             cost [cost unit] (no regulariser), the worst row violation relative to its
@@ -116,14 +119,14 @@ def solve(
     """
     options = check_options(method, maxiter, tol, refine, resample, callback, time_limit)
     start = time.perf_counter()
-    if terms is not None or starts != 1 or workers is not None or client is not None:
+    if terms is not None or starts != 1 or workers is not None or client is not None or pool is not None:
         from planner.solvers.search import search
 
         one, limit = _searched(start, callback, time_limit, starts, client)
         return search(
             problem, one, terms=terms, max_terms=max_terms, terms_tol=terms_tol, starts=starts, seed=seed,
-            workers=workers, client=client, x0=x0, method=method, maxiter=maxiter, tol=tol, refine=refine,
-            resample=resample, **limit,
+            workers=workers, client=client, pool=pool, x0=x0, method=method, maxiter=maxiter, tol=tol,
+            refine=refine, resample=resample, **limit,
         )  # fmt: skip
     with one_blas_thread():
         return _solve(problem, options, x0, start)

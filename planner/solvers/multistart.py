@@ -39,7 +39,8 @@ from planner.model.result import Result, Status
 from planner.model.search import StartOutcome
 from planner.nlp.program import NLP
 from planner.solvers.auto_terms import AutoTerms, SolveOne, solve_auto_terms
-from planner.solvers.executor import Executor, Outcome, make_executor
+from planner.solvers.executor import Executor, Outcome
+from planner.solvers.pool import WorkerPool, executor_for
 from planner.solvers.rebuild import problem_of
 
 SPREAD = 0.5  # amplitude of the first term, as a fraction of the joint's motion
@@ -229,6 +230,7 @@ def solve_multistart(
     seed: int = 0,
     workers: int | None = None,
     client: Any = None,
+    pool: WorkerPool | None = None,
     auto: AutoTerms | None = None,
     **options,
 ) -> Result:
@@ -241,6 +243,7 @@ def solve_multistart(
         seed: seed of the perturbations; the same seed gives the same starts.
         workers: local worker processes (default: all cores; 1: this process).
         client: a ``dask.distributed.Client`` instead of local processes.
+        pool: a :class:`~planner.solvers.pool.WorkerPool` kept by the caller instead.
         auto: run ``terms="auto"`` from every start.
         options: passed to every solve (method, maxiter, ...).
 
@@ -250,12 +253,12 @@ def solve_multistart(
         If no start succeeded, start 0's Result (its status says why).
     """
     n = check_starts(starts)
-    executor = make_executor(workers, client, caller=True)
+    runner = executor_for(workers, client, pool, caller=True)
     base = replace(problem, terms=1) if auto is not None else problem
     tasks = [StartTask(problem, x0, solve_one, auto, options) for x0 in start_vectors(base, n, seed)]
     clock = time.perf_counter()
     method = options.get("method", "sqp")
-    with executor:
+    with runner as executor:
         plan = _Budget(options, auto)
         # The cubic start first (here, as the pool boots); each start sent once it is done has the
         # budget. An executor that sends every task at once (Dask) gets start 0 alone first.

@@ -21,6 +21,7 @@ from planner.model.result import Result
 from planner.solvers.auto_terms import AutoTerms, SolveOne, solve_auto_terms
 from planner.solvers.executor import check_workers
 from planner.solvers.multistart import check_seed, check_starts, solve_multistart
+from planner.solvers.pool import WorkerPool, executor_for
 
 
 def search(
@@ -34,6 +35,7 @@ def search(
     seed: int,
     workers: int | None,
     client: Any,
+    pool: WorkerPool | None,
     x0: np.ndarray | None,
     **options: Any,
 ) -> Result:
@@ -41,6 +43,8 @@ def search(
     starts, seed = check_starts(starts), check_seed(seed)
     if workers is not None:
         check_workers(workers)
+    if pool is not None:
+        executor_for(workers, client, pool)  # a pool that is not one, or beside workers / client
     auto = None
     if isinstance(terms, str) and terms == "auto":
         auto = AutoTerms(max_terms, terms_tol)
@@ -48,19 +52,19 @@ def search(
         if not is_whole(terms) or terms < 0:  # type: ignore[operator]
             raise InvalidInputError(f"terms must be a whole number >= 0 or 'auto', got {terms!r}")
         problem = replace(problem, terms=int(terms))  # type: ignore[arg-type]
-    if starts == 1 and client is None:
+    if starts == 1 and client is None:  # one start runs here (a pool is not needed)
         if auto is None:
             return solve_one(problem, x0=x0, **options)
         return solve_auto_terms(problem, solve_one, auto, x0=x0, **options)
     if x0 is not None:
         raise InvalidInputError("x0 is one start; with starts > 1 the starts are the cubic and seeded ones")
-    if problem.custom_costs and (client is not None or check_workers(workers) > 1):
+    if problem.custom_costs and (client is not None or pool is not None or check_workers(workers) > 1):
         if client is None:
             _check_sendable(problem.custom_costs)  # Dask serialises with cloudpickle: lambdas go too
         solve_one = WithCosts(solve_one, tuple(problem.custom_costs))
         problem = replace(problem, custom_costs=())  # its JSON document goes to the workers
     return solve_multistart(
-        problem, solve_one, starts, seed=seed, workers=workers, client=client, auto=auto, **options
+        problem, solve_one, starts, seed=seed, workers=workers, client=client, pool=pool, auto=auto, **options
     )
 
 
