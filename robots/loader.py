@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import warnings
 from pathlib import Path
 
 import numpy as np
@@ -11,24 +10,11 @@ import pinocchio as pin
 
 from planner.exceptions import InvalidInputError, RobotLoadError
 from robots.chain import CHAIN_PATTERN, chain_urdf
+from robots.example_robots import example_robot_names, load_parts, urdf_path
+from robots.geometry import UrdfGeometry
 from robots.model import Robot, reduce
 from robots.two_link import TWO_LINK_NAME, two_link_urdf
 from robots.urdf import mimic_joints, quietly
-
-
-def example_robot_names() -> list[str]:
-    """Names example-robot-data can load (ur5, panda, kinova, z1, talos_arm, ...)."""
-    import example_robot_data
-
-    return sorted(example_robot_data.robots_loader.ROBOTS)
-
-
-def has_floating_base(name: str) -> bool:
-    """True for an example-robot-data robot whose loader adds a free-flyer root (legged, humanoid, ...)."""
-    import example_robot_data
-
-    loader = example_robot_data.robots_loader.ROBOTS.get(name)
-    return bool(getattr(loader, "free_flyer", False))
 
 
 def _describe_allowed() -> str:
@@ -67,10 +53,8 @@ def load(
     if text == TWO_LINK_NAME or chain:
         xml = two_link_urdf() if chain is None else chain_urdf(int(chain.group(1)))
         model = pin.buildModelFromXML(xml)
-        visual = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.VISUAL)
-        collision = pin.buildGeomFromUrdfString(model, xml, pin.GeometryType.COLLISION)
         ref = pin.neutral(model) if reference is None else reference
-        return reduce(text, model, visual, collision, joints, _checked(model, ref), text)
+        return reduce(text, model, UrdfGeometry(xml=xml), joints, _checked(model, ref), text)
     path = Path(text)
     if path.suffix.lower() == ".urdf" or os.sep in text or path.exists():
         return _load_urdf(path, joints, package_dirs, reference)
@@ -80,33 +64,20 @@ def load(
 
 
 def _load_example(name: str, joints: list[str] | None, reference: np.ndarray | None) -> Robot:
-    """An example-robot-data robot; its loader's or Pinocchio's own errors become one RobotLoadError.
+    """An example-robot-data robot (:mod:`robots.example_robots`: its meshes read on first use);
+    its loader's or Pinocchio's own errors become one RobotLoadError.
 
     Some entries do not load with the installed example-robot-data and Pinocchio (so100's
     model has two frames named "gripper", which Pinocchio's model reduction refuses; cassie
     needs an SDF reader this Pinocchio lacks): the
     message names the robot and the library's reason instead of a traceback.
     """
-    from example_robot_data.robots_loader import loader
-
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            found = loader(name)
-        wrapper = found.robot
-        ref = getattr(wrapper, "q0", None)
-        ref = pin.neutral(wrapper.model) if ref is None else ref
-        ref = ref if reference is None else reference
-        return reduce(
-            name,
-            wrapper.model,
-            wrapper.visual_model,
-            wrapper.collision_model,
-            joints,
-            _checked(wrapper.model, ref),
-            name,
-            mimic_joints(Path(found.df_path)) if getattr(found, "df_path", None) else {},
-        )
+        parts = load_parts(name)
+        ref = parts.reference if reference is None else reference
+        urdf = urdf_path(parts)
+        mimic = mimic_joints(urdf) if urdf is not None else {}
+        return reduce(name, parts.model, parts.geometry, joints, _checked(parts.model, ref), name, mimic)
     except InvalidInputError:  # ours already (mimic joints, a bad joint list): as it is
         raise
     except (ValueError, RuntimeError, OSError, ImportError, IndexError, KeyError, AttributeError) as exc:
@@ -147,19 +118,8 @@ def _load_urdf(
     model = quietly(path, lambda: pin.buildModelFromUrdf(str(path)))
     # package://NAME/... resolves against any folder holding NAME: try every ancestor.
     dirs = [str(p) for p in (package_dirs or [])] + [str(p) for p in path.resolve().parents]
-    geoms = []
-    for kind in (pin.GeometryType.VISUAL, pin.GeometryType.COLLISION):
-        try:
-            geoms.append(
-                quietly(path, lambda k=kind: pin.buildGeomFromUrdf(model, str(path), k, package_dirs=dirs))
-            )
-        except RobotLoadError as exc:  # meshes that cannot be found: plan without that geometry
-            reason = str(exc).partition(": ")[2]
-            warnings.warn(f"{path.name}: no {kind.name.lower()} geometry ({reason})", stacklevel=3)
-            geoms.append(None)
+    geometry = UrdfGeometry(path=str(path), package_dirs=tuple(dirs))  # meshes read on first use
     ref = pin.neutral(model) if reference is None else reference
     # the absolute path: a plan made here can be replayed and plotted from any folder
     source = str(path.resolve())
-    return reduce(
-        path.stem, model, geoms[0], geoms[1], joints, _checked(model, ref), source, mimic_joints(path)
-    )
+    return reduce(path.stem, model, geometry, joints, _checked(model, ref), source, mimic_joints(path))

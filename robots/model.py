@@ -9,6 +9,7 @@ import numpy as np
 import pinocchio as pin
 
 from planner.exceptions import InvalidInputError
+from robots.geometry import GeometrySource, reduced_geometry
 
 # Joints left out by default: grippers and fingers are not part of an arm motion.
 EXCLUDED_BY_DEFAULT = re.compile(r"finger|gripper", re.IGNORECASE)
@@ -36,8 +37,7 @@ class Robot:
     full_model: pin.Model
     joints: tuple[str, ...]
     locked_configuration: np.ndarray
-    visual_model: pin.GeometryModel | None = None
-    collision_model: pin.GeometryModel | None = None
+    geometry: GeometrySource | None = field(default=None, repr=False, compare=False)
     source: str | None = None
     lower: np.ndarray = field(init=False)
     upper: np.ndarray = field(init=False)
@@ -47,6 +47,7 @@ class Robot:
     _continuous: np.ndarray = field(init=False, repr=False)
     _reordered: bool = field(init=False, repr=False)
     _gather: tuple = field(init=False, repr=False)  # integer indices of configuration(), built once
+    _geometries: dict = field(init=False, repr=False, compare=False)  # kind -> reduced model, on first use
 
     def __post_init__(self) -> None:
         model = self.model
@@ -80,6 +81,27 @@ class Robot:
         set_(self, "upper", np.array(upper))
         set_(self, "velocity_limit", np.array(vel))
         set_(self, "effort_limit", np.array(eff))
+        set_(self, "_geometries", {})
+
+    @property
+    def visual_model(self) -> pin.GeometryModel | None:
+        """The planned joints' visual geometry (meshes read on first use: :mod:`robots.geometry`)."""
+        return self._geometry("visual")
+
+    @property
+    def collision_model(self) -> pin.GeometryModel | None:
+        """The planned joints' collision geometry (read on first use), None if the URDF has none."""
+        return self._geometry("collision")
+
+    def _geometry(self, kind: str) -> pin.GeometryModel | None:
+        if kind not in self._geometries:
+            full = None if self.geometry is None else self.geometry.build(self.full_model, kind)
+            if full is not None:
+                names = [self.full_model.names[j] for j in range(1, self.full_model.njoints)]
+                locked = [self.full_model.getJointId(n) for n in names if n not in self.joints]
+                full = reduced_geometry(self.full_model, full, locked, self.locked_configuration)
+            self._geometries[kind] = full
+        return self._geometries[kind]
 
     @property
     def n(self) -> int:
@@ -187,8 +209,7 @@ def _refuse_mimic(name: str, joints: list[str], mimic: dict[str, str]) -> None:
 def reduce(
     name: str,
     model: pin.Model,
-    visual_model: pin.GeometryModel | None,
-    collision_model: pin.GeometryModel | None,
+    geometry: GeometrySource | None,
     joints: list[str] | None,
     reference: np.ndarray,
     source: str | None,
@@ -221,17 +242,7 @@ def reduce(
         raise InvalidInputError(f"robot '{name}' has no joint to plan")
     _refuse_mimic(name, joints, mimic or {})
     lock = [model.getJointId(n) for n in available if n not in joints]
-    geoms = [g for g in (visual_model, collision_model) if g is not None]
-    if lock:
-        if geoms:
-            reduced, reduced_geoms = pin.buildReducedModel(model, geoms, lock, reference)
-        else:
-            reduced, reduced_geoms = pin.buildReducedModel(model, lock, reference), []
-    else:
-        reduced, reduced_geoms = model.copy(), [g.copy() for g in geoms]
-    it = iter(reduced_geoms)
-    visual = next(it) if visual_model is not None else None
-    collision = next(it) if collision_model is not None else None
+    reduced = pin.buildReducedModel(model, lock, reference) if lock else model.copy()
     order = [reduced.names[j] for j in range(1, reduced.njoints)]
     if order != joints:
         raise InvalidInputError(
@@ -243,7 +254,6 @@ def reduce(
         full_model=model,
         joints=tuple(joints),
         locked_configuration=np.asarray(reference, dtype=float).copy(),
-        visual_model=visual,
-        collision_model=collision,
+        geometry=geometry,
         source=source,
     )

@@ -1,10 +1,10 @@
 """A worker's problems, rebuilt from their documents, with each robot loaded once per process.
 
 Problems travel to worker processes as their documents (``Problem.to_dict``, a kB)
-and are rebuilt where they are solved. Loading the robot is most of that: an
-example-robot-data arm reads its meshes (ur5 1.0 s, panda 1.4 s, z1 2.8 s), the
-model itself takes milliseconds. A batch of moves of one arm, or the starts of one
-move, would pay it for every problem; here a process loads each robot once
+and are rebuilt where they are solved. Loading the robot is most of that (ur5 10 ms,
+its meshes another second when collision checks need them: :mod:`robots.geometry`),
+and a batch of moves of one arm, or the starts of one move, would pay it for every
+problem; here a process loads each robot once
 (:func:`cached_robot`, keyed by the document's robot spec and, for a URDF file, the
 file's size and modification time, so an edited file is read again) and each
 problem once (:func:`problem_of`). Problems built on one Robot share it, as they

@@ -61,9 +61,9 @@ def test_batch_on_a_pool_gives_the_local_results(arm, pool):
 
 def test_a_pool_beside_workers_or_of_another_type_is_refused(arm, pool):
     problem = Problem(arm, np.deg2rad(Q0_DEG), np.deg2rad(QF_DEG), tf=1.5)
-    with pytest.raises(InvalidInputError, match="give pool .* not both"):
+    with pytest.raises(InvalidInputError, match=r"give pool .* not both"):
         solve(problem, starts=2, pool=pool, workers=2)
-    with pytest.raises(InvalidInputError, match="pool must be a planner.WorkerPool, got int"):
+    with pytest.raises(InvalidInputError, match=r"pool must be a planner\.WorkerPool, got int"):
         solve(problem, starts=2, pool=2)
 
 

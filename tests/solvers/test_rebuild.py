@@ -29,7 +29,8 @@ def test_the_rebuilt_problem_has_the_same_document_and_dynamics():
     rebuilt = problem_of(problem.to_dict())
     assert rebuilt.to_dict() == problem.to_dict()
     q, qd, qdd = np.full((1, 6), 0.2), np.full((1, 6), 0.5), np.full((1, 6), -1.0)
-    np.testing.assert_array_equal(rebuilt.robot.inverse_dynamics(q, qd, qdd), ur5.inverse_dynamics(q, qd, qdd))
+    theirs, ours = rebuilt.robot.inverse_dynamics(q, qd, qdd), ur5.inverse_dynamics(q, qd, qdd)
+    np.testing.assert_array_equal(theirs, ours)
 
 
 def test_other_joints_or_another_locked_posture_are_other_robots():
