@@ -158,6 +158,18 @@ def test_import_robots_and_planner_stay_light():
     assert out.stdout.strip() == "[]"
 
 
+def test_the_default_solve_imports_no_scipy_optimize_and_reads_no_mesh():
+    # scipy.optimize (0.7 s) is for the other methods; the meshes (ur5: 1 s) for replay and collisions.
+    code = (
+        "import sys, robots, planner; r = robots.load('ur5'); "
+        "p = planner.Problem(r, [0, -1.2, 1, -1.4, -1.5, 0], [0.6, -1, 0.8, -1.2, -1.3, 0.3], tf=2.0); "
+        "res = planner.solve(p); "
+        "print(res.success, 'scipy.optimize' in sys.modules, sorted(r._geometries))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "True False []"
+
+
 def test_public_names_load_lazily():
     import planner
 

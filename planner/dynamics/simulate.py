@@ -18,7 +18,6 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 import pinocchio as pin
-from scipy.integrate import solve_ivp
 
 from planner._checks import choice, positive_number, whole
 from planner.dynamics.inverse import simpson_weights
@@ -179,6 +178,8 @@ def integrate(
     """
     method = check_integrator(method, rtol, atol, rk4_steps)
     if method != "rk4":
+        from scipy.integrate import solve_ivp  # here: importing it takes 0.5 s (CLI start-up)
+
         sol = solve_ivp(rhs, (t[0], t[-1]), y0, method=method, t_eval=t, rtol=rtol, atol=atol)
         out = np.full((len(t), len(y0)), np.nan)
         out[: sol.y.shape[1]] = sol.y.T

@@ -12,7 +12,6 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from planner.model.result import Status
 from planner.nlp.program import NLP
@@ -33,6 +32,8 @@ def unmet_equalities(nlp: NLP, equalities: list, x0: np.ndarray) -> Outcome | No
     An unreachable goal makes every constrained search wander; a least-squares fit of
     the equalities alone (no limits, no cost) tells at once, and by how much.
     """
+    from scipy.optimize import least_squares  # here: the default path needs none of scipy.optimize
+
     if not equalities:
         return None
     fun, jac = stacked_equalities(equalities, nlp)

@@ -35,7 +35,6 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from scipy.optimize import least_squares
 
 from planner._checks import real, whole
 from planner.dynamics.simplified import SimplifiedDynamics, parse_neglect
@@ -122,6 +121,8 @@ def solve_mismatch(
     Returns:
         A MismatchResult; non-convergence is ``success=False`` with a status, not an error.
     """
+    from scipy.optimize import least_squares  # here: the default path needs none of scipy.optimize
+
     neglect = parse_neglect(neglect)
     cost = MismatchCost() if cost is None else cost
     if gradient not in GRADIENTS:

@@ -7,7 +7,6 @@ every squared violation (inequality rows, equality residuals) is weighted PENALT
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import minimize
 
 from planner.model.result import Status
 from planner.solvers.common import needs_dynamics
@@ -24,6 +23,8 @@ def status_of(code: int) -> Status:
 
 def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
     """One round from x (no preconditioning: the simplex does not need it)."""
+    from scipy.optimize import minimize  # here: the default sqp needs none of scipy.optimize (0.7 s)
+
     nlp, objective = rnd.nlp, rnd.objective
     dynamics = needs_dynamics(rnd.constraints)
 

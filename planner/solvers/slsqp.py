@@ -8,7 +8,6 @@ constraints are smooth inequalities, so SLSQP converges in a few dozen iteration
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import minimize
 
 from planner.model.result import Status
 from planner.solvers.common import Whitened, preconditioner
@@ -25,6 +24,8 @@ def status_of(code: int) -> Status:
 
 
 def _once(rnd: Round, x: np.ndarray, options: Options, P: np.ndarray) -> Outcome:
+    from scipy.optimize import minimize  # here: the default sqp needs none of scipy.optimize (0.7 s)
+
     w = Whitened(rnd, x, P)
     cons = [{"type": "ineq", "fun": w.ineq, "jac": w.ineq_jac}] if w.fun else []
     if w.efun:

@@ -6,7 +6,6 @@ Slower than SLSQP here; kept for problems where SLSQP's line search struggles.
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import Bounds, NonlinearConstraint, minimize
 
 from planner.model.result import Status
 from planner.solvers.common import Whitened, preconditioner
@@ -22,6 +21,8 @@ def status_of(code: int) -> Status:
 
 def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
     """One round from x."""
+    from scipy.optimize import Bounds, NonlinearConstraint, minimize  # here: sqp needs none (0.7 s)
+
     P = preconditioner(rnd.nlp, rnd.nlp.evaluate(x), rnd.nlp.problem.weights, rnd.objective.scale)
     w = Whitened(rnd, x, P)
     cons = [NonlinearConstraint(w.ineq, 0.0, np.inf, jac=w.ineq_jac)] if w.fun else []
