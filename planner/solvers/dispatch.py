@@ -307,6 +307,8 @@ def _solve_certified(nlp: NLP, ctx: SolveContext) -> tuple[Outcome, NLP]:
     # Phase 1: is there a feasible trajectory at all? Minimise the worst violation.
     least = least_violation(nlp, constraints, ctx)
     nit, nfev = nit + least.nit, nfev + least.nfev
+    if least.status == Status.TIME_LIMIT:  # no verdict: the point that violates the constraints least
+        return _counted(least, nit, nfev), nlp
     if violations(nlp, least.x, constraints, equalities):
         least.diagnosis, more_nit, more_nfev = diagnose(nlp, ctx, least.x)
         return _counted(least, nit + more_nit, nfev + more_nfev), nlp

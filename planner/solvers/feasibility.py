@@ -83,7 +83,7 @@ def least_violation(nlp: NLP, constraints: list, ctx: SolveContext) -> Outcome:
     eq = equality_rows(nlp, equalities, x0)
     settings = SQPOptions(
         maxiter=ctx.options.maxiter or 500, tol=1e-12,
-        feas_tol=feasibility_tolerance(constraints, equalities), stop_feasible=True,
+        feas_tol=feasibility_tolerance(constraints, equalities), stop_feasible=True, deadline=ctx.deadline,
     )  # fmt: skip
     x, nit, nfev, rows_nlp = x0, 0, 0, nlp
     for _ in range(ctx.options.refine + 1):  # the rows at the samples, then where the dense check fails
@@ -91,6 +91,12 @@ def least_violation(nlp: NLP, constraints: list, ctx: SolveContext) -> Outcome:
         problem = SQPProblem(nlp.nx, objective, derivatives, rows, eq, *core_bounds(nlp))
         out = minimize_sqp(problem, x, settings)
         x, nit, nfev = np.asarray(out.x, dtype=float), nit + out.nit, nfev + out.nfev
+        if out.status == "time_limit":
+            return Outcome(
+                x=x, status=Status.TIME_LIMIT, nit=int(nit), nfev=int(nfev),
+                message="the time limit was reached while searching for a trajectory that meets every "
+                "constraint (phase 1); this one violates them least so far",
+            )  # fmt: skip
         dense = check_samples(rows_nlp, x, constraints)
         if out.status != "success" or all(c.worst(dense) >= -c.tolerance for c in constraints):
             break
@@ -121,9 +127,13 @@ def diagnose(nlp: NLP, ctx: SolveContext, x: np.ndarray) -> tuple[str, int, int]
     violated = [c for c in ctx.constraints if c.worst(dense) < -c.tolerance]
     culprits = []
     unconstrained: np.ndarray | None = None  # the plan without any constraint (torque bounds' start)
+    timed_out = False
     for c in violated:
         least = least_violation(nlp, [c], ctx)
         nit, nfev = nit + least.nit, nfev + least.nfev
+        if least.status == Status.TIME_LIMIT:
+            timed_out = True
+            break
         if c.needs_dynamics and violations(nlp, least.x, [c], ctx.equalities):
             # From the cubic, the least torque violation is often a local minimum, and from the
             # plan without limits too (ur5, torque limits at 90 % of that plan's peaks: stuck
@@ -134,13 +144,24 @@ def diagnose(nlp: NLP, ctx: SolveContext, x: np.ndarray) -> tuple[str, int, int]
                 free = replace(ctx, constraints=[], warm=None, cold=True, options=quiet)
                 plan, _ = refined(nlp, free, ctx.guess, sqp.run, False)
                 unconstrained, nit, nfev = np.asarray(plan.x, dtype=float), nit + plan.nit, nfev + plan.nfev
+                if plan.status == Status.TIME_LIMIT:
+                    timed_out = True
+                    break
             check = replace(quiet, maxiter=ALONE_MAXITER, tol=ALONE_TOL)  # any feasible point will do
             alone = replace(ctx, constraints=[c], warm=None, cold=False, options=check)
             least, _ = refined(nlp, alone, unconstrained, sqp.run, False)
             nit, nfev = nit + least.nit, nfev + least.nfev
+            if least.status == Status.TIME_LIMIT:
+                timed_out = True
+                break
         if violations(nlp, least.x, [c], ctx.equalities):
             culprits.append(c)
     form = of_this_form(nlp)
+    if timed_out:  # what was found before the time limit; the verdict on the others is open
+        together = "; ".join(v.text for v in ranked(nlp, x, ctx.constraints, ctx.equalities))
+        found = f": {', '.join(c.name for c in culprits)} cannot" if culprits else ""
+        text = f"the time limit ended the search for those that cannot be met alone{found}"
+        return f"{together} (these constraints cannot be met together {form}; {text})", nit, nfev
     if culprits:
         names = ", ".join(c.name for c in culprits)
         text = "; ".join(c.describe(dense) for c in culprits)

@@ -41,6 +41,7 @@ if it still fails, piqp solves that QP.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -136,10 +137,11 @@ def violation(g: np.ndarray, h: np.ndarray) -> float:
 class Subproblem:
     """The elastic QP over a working set of rows, solved by a real QP solver, warm-started."""
 
-    def __init__(self, backend: str) -> None:
+    def __init__(self, backend: str, deadline: float | None = None) -> None:
         if backend not in QP_BACKENDS:
             raise ValueError(f"unknown QP backend {backend!r}")
         self.backend = backend
+        self.deadline = deadline  # time.perf_counter() after which no further working-set round starts
         self.working = np.empty(0, dtype=int)  # inequality rows kept between subproblems
         self.duals: dict[int, float] = {}
         self.qp_solves = 0
@@ -175,6 +177,8 @@ class Subproblem:
             member[violated] = True
             rows = np.flatnonzero(member)
         for generation in range(MAX_GENERATION):
+            if generation and self.deadline is not None and time.perf_counter() >= self.deadline:
+                return failed  # the time limit: the core stops at the top of its loop (one QP late at most)
             if rows.size == 0 and ne == 0 and bounded.size == 0:
                 u, v, z, ok = -gw, 0.0, np.empty(0), True
             else:

@@ -122,7 +122,7 @@ def minimize_sqp(problem: SQPProblem, x0: np.ndarray, options: SQPOptions | None
     lo = np.full(n, -np.inf) if problem.lower is None else np.asarray(problem.lower, dtype=float)
     hi = np.full(n, np.inf) if problem.upper is None else np.asarray(problem.upper, dtype=float)
     x = np.clip(np.asarray(x0, dtype=float), lo, hi)
-    sub = Subproblem(opt.qp)
+    sub = Subproblem(opt.qp, opt.deadline)
     nfev = 0
     empty = np.zeros(0)
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import replace
 
 import numpy as np
@@ -14,7 +15,7 @@ from planner.model.result import Status
 from planner.nlp.assembly import problem_constraints, problem_costs, problem_equalities
 from planner.nlp.program import NLP
 from planner.solvers.certify import violations
-from planner.solvers.feasibility import least_violation
+from planner.solvers.feasibility import diagnose, least_violation
 from planner.solvers.outcome import Options, SolveContext
 
 SHARE = 0.9  # velocity limits at this share of the cubic guess's peak: the guess violates them
@@ -57,3 +58,35 @@ def test_an_infeasible_verdict_names_the_basis_and_time_it_is_about():
     assert "velocity_limits cannot be met even without the other constraints" in res.message
     assert "by a plan with K = 2 Fourier terms and tf = 2 s; more terms or a longer" in res.message
     assert solve(Problem(robot, q0, qf, tf=2.0, terms=5)).status == Status.SUCCESS
+
+
+def _tight(share: float):
+    """Example 1 with velocity limits at ``share`` of the cubic guess's peak, its NLP and constraints."""
+    base = example1("unconstrained")
+    nlp = NLP(base)
+    traj = nlp.trajectory(nlp.initial_guess())
+    peak = np.abs(traj(np.linspace(traj.t0, traj.tf, 1001), 1)).max(axis=0)
+    problem = replace(base, velocity_limits=share * peak)
+    return problem, NLP(problem), problem_constraints(problem)
+
+
+def test_phase_one_and_the_diagnosis_stop_at_the_time_limit():
+    """A deadline already past: phase 1 returns its start as "time_limit" instead of searching on,
+    and the diagnosis of an infeasible point says the time limit cut it short instead of
+    naming culprits it did not check (bravo7's infeasible move ran 49 s with a 30 s limit)."""
+    problem, nlp, constraints = _tight(0.3)  # a third of the peak: no plan of this form meets them
+    ctx = SolveContext(
+        problem_costs(problem), constraints, problem_equalities(problem), Options("sqp"), 1.0,
+        nlp.initial_guess(), deadline=time.perf_counter() - 1.0,
+    )  # fmt: skip
+    least = least_violation(nlp, constraints, ctx)
+    assert least.status == Status.TIME_LIMIT and least.nit == 0
+    assert (
+        "time limit was reached while searching for a trajectory that meets every constraint" in least.message
+    )
+    message, nit, _ = diagnose(nlp, ctx, nlp.initial_guess())
+    assert nit == 0
+    assert "velocity_limits" in message and "the time limit ended the search for those that" in message
+    untimed = replace(ctx, deadline=None)
+    verdict, _, _ = diagnose(nlp, untimed, least_violation(nlp, constraints, untimed).x)
+    assert "velocity_limits cannot be met even without the other constraints" in verdict
