@@ -239,7 +239,13 @@ def reduce(
         if len(set(joints)) != len(joints):
             raise InvalidInputError(f"joints listed twice in {joints}")
     if not joints:
-        raise InvalidInputError(f"robot '{name}' has no joint to plan")
+        movable = [n for n in available if model.joints[model.getJointId(n)].nv == 1]
+        if not movable:
+            raise InvalidInputError(f"robot '{name}' has no 1-dof joint to plan")
+        raise InvalidInputError(
+            f"robot '{name}' has no joint to plan by default (gripper and finger joints are left out): "
+            f"name them (joints=[...], CLI --joints) from: {', '.join(movable)}"
+        )
     _refuse_mimic(name, joints, mimic or {})
     lock = [model.getJointId(n) for n in available if n not in joints]
     reduced = pin.buildReducedModel(model, lock, reference) if lock else model.copy()

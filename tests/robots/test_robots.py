@@ -109,3 +109,11 @@ def test_the_cli_reports_it_in_one_line(capsys):
     err = capsys.readouterr().err
     assert err.startswith("fourier-plan: error: example-robot-data robot 'so100' cannot be loaded")
     assert len(err.strip().splitlines()) == 1
+
+
+def test_a_robot_of_finger_joints_only_lists_the_joints_to_name(tmp_path):
+    path = tmp_path / "finger.urdf"
+    path.write_text(robots.chain_urdf(2).replace('"joint1"', '"finger_a"').replace('"joint2"', '"finger_b"'))
+    with pytest.raises(InvalidInputError, match=r"no joint to plan by default .* from: finger_a, finger_b$"):
+        robots.load(str(path))
+    assert robots.load(str(path), joints=["finger_a", "finger_b"]).n == 2
