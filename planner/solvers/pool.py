@@ -3,8 +3,9 @@
 Each call with ``workers=W`` starts its own processes and ends them when it
 returns: a new process costs its start (0.1 s from a warm forkserver, seconds
 from a cold one, which imports Pinocchio and scipy) and then loads the robot
-(1.0 s for ur5, 2.8 s for z1; :mod:`planner.solvers.rebuild`). A program that plans
-many moves keeps one pool instead, and only its first call pays::
+(:mod:`planner.solvers.rebuild`: milliseconds, but seconds when collision checks
+need its meshes: ur5 1 s, z1 3 s). A program that plans many moves keeps one pool
+instead, and only its first call pays::
 
     with planner.WorkerPool(2) as pool:
         for problem in moves:
