@@ -95,12 +95,12 @@ class Robot:
 
     def _geometry(self, kind: str) -> pin.GeometryModel | None:
         if kind not in self._geometries:
-            full = None if self.geometry is None else self.geometry.build(self.full_model, kind)
-            if full is not None:
+            geom = None if self.geometry is None else self.geometry.build(self.full_model, kind)
+            if geom is not None:  # the full model's: carried to the planned joints as the model was
                 names = [self.full_model.names[j] for j in range(1, self.full_model.njoints)]
                 locked = [self.full_model.getJointId(n) for n in names if n not in self.joints]
-                full = reduced_geometry(self.full_model, full, locked, self.locked_configuration)
-            self._geometries[kind] = full
+                geom = reduced_geometry(self.full_model, geom, locked, self.locked_configuration)
+            self._geometries[kind] = geom
         return self._geometries[kind]
 
     @property
