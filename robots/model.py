@@ -11,8 +11,9 @@ import pinocchio as pin
 from planner.exceptions import InvalidInputError
 from robots.geometry import GeometrySource, reduced_geometry
 
-# Joints left out by default: grippers and fingers are not part of an arm motion.
-EXCLUDED_BY_DEFAULT = re.compile(r"finger|gripper", re.IGNORECASE)
+# Joints left out by default: not part of an arm motion. Grippers, fingers and hands (tiago's 38 hand
+# joints), and a mobile base's wheels, casters and suspension (tiago_dual: 84 of its 101 1-dof joints).
+EXCLUDED_BY_DEFAULT = re.compile(r"finger|gripper|thumb|hand|wheel|caster|suspension", re.IGNORECASE)
 # A URDF bound this large (or non-finite) is no bound at all.
 NO_LIMIT = 1e10
 
@@ -181,7 +182,7 @@ class Robot:
 
 
 def plannable_joints(model: pin.Model) -> list[str]:
-    """Names of the joints planned by default: 1-dof joints except grippers/fingers."""
+    """Names of the joints planned by default: 1-dof joints but those EXCLUDED_BY_DEFAULT names."""
     names = []
     for jid in range(1, model.njoints):
         joint = model.joints[jid]
@@ -243,7 +244,8 @@ def reduce(
         if not movable:
             raise InvalidInputError(f"robot '{name}' has no 1-dof joint to plan")
         raise InvalidInputError(
-            f"robot '{name}' has no joint to plan by default (gripper and finger joints are left out): "
+            f"robot '{name}' has no joint to plan by default (gripper, finger, hand, wheel and caster "
+            "joints are left out): "
             f"name them (joints=[...], CLI --joints) from: {', '.join(movable)}"
         )
     _refuse_mimic(name, joints, mimic or {})

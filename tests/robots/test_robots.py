@@ -117,3 +117,14 @@ def test_a_robot_of_finger_joints_only_lists_the_joints_to_name(tmp_path):
     with pytest.raises(InvalidInputError, match=r"no joint to plan by default .* from: finger_a, finger_b$"):
         robots.load(str(path))
     assert robots.load(str(path), joints=["finger_a", "finger_b"]).n == 2
+
+
+def test_hands_wheels_and_casters_are_locked_by_default(tmp_path):
+    names = ["arm_1_joint", "hand_index_joint", "wheel_left_joint", "caster_back_1_joint"]
+    text = robots.chain_urdf(4)
+    for i, name in enumerate(names, start=1):
+        text = text.replace(f'"joint{i}"', f'"{name}"')
+    path = tmp_path / "mobile.urdf"
+    path.write_text(text)
+    assert robots.load(str(path)).joints == ("arm_1_joint",)
+    assert robots.load(str(path), joints=names[:2]).n == 2  # still plannable when named
