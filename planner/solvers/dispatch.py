@@ -42,6 +42,7 @@ from planner.solvers.auto_terms import DEFAULT_MAX_TERMS, DEFAULT_TERMS_TOL
 from planner.solvers.certify import Backend, refined, violations
 from planner.solvers.feasibility import diagnose, least_violation, unmet_equalities
 from planner.solvers.outcome import Options, Outcome, SolveContext
+from planner.solvers.pool import WorkerPool
 from planner.solvers.workers import one_blas_thread
 
 BACKENDS: dict[str, Backend] = {
@@ -71,7 +72,7 @@ def solve(
     seed: int = 0,
     workers: int | None = None,
     client: Any = None,
-    pool: Any = None,
+    pool: WorkerPool | None = None,
     callback: Callable[[int, float, float, float], None] | None = None,
     time_limit: float | None = None,
 ) -> Result:

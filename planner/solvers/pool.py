@@ -52,14 +52,19 @@ class WorkerPool(ProcessExecutor):
         return f"WorkerPool(workers={self.workers}, start_method={self.start_method!r}, {state})"
 
 
-def executor_for(
-    workers: int | None, client: Any, pool: WorkerPool | None, caller: bool = False
-) -> AbstractContextManager[Executor]:
-    """The executor of one call: ``pool`` as it is (left running), else a new one closed at the end."""
+def check_pool(pool: object, workers: int | None, client: Any) -> None:
+    """InvalidInputError unless ``pool`` is None or a WorkerPool given without workers / client."""
     if pool is None:
-        return make_executor(workers, client, caller=caller)
+        return
     if not isinstance(pool, WorkerPool):
         raise InvalidInputError(f"pool must be a planner.WorkerPool, got {type(pool).__name__}")
     if workers is not None or client is not None:
         raise InvalidInputError("give pool (kept worker processes), or workers / client, not both")
-    return nullcontext(pool)
+
+
+def executor_for(
+    workers: int | None, client: Any, pool: WorkerPool | None, caller: bool = False
+) -> AbstractContextManager[Executor]:
+    """The executor of one call: ``pool`` as it is (left running), else a new one closed at the end."""
+    check_pool(pool, workers, client)
+    return make_executor(workers, client, caller=caller) if pool is None else nullcontext(pool)

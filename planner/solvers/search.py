@@ -21,7 +21,7 @@ from planner.model.result import Result
 from planner.solvers.auto_terms import AutoTerms, SolveOne, solve_auto_terms
 from planner.solvers.executor import check_workers
 from planner.solvers.multistart import check_seed, check_starts, solve_multistart
-from planner.solvers.pool import WorkerPool, executor_for
+from planner.solvers.pool import WorkerPool, check_pool
 
 
 def search(
@@ -43,8 +43,7 @@ def search(
     starts, seed = check_starts(starts), check_seed(seed)
     if workers is not None:
         check_workers(workers)
-    if pool is not None:
-        executor_for(workers, client, pool)  # a pool that is not one, or beside workers / client
+    check_pool(pool, workers, client)
     auto = None
     if isinstance(terms, str) and terms == "auto":
         auto = AutoTerms(max_terms, terms_tol)

@@ -3,21 +3,11 @@
 import numpy as np
 import pytest
 
-import robots
 from planner import InvalidInputError, Problem, solve
 from planner.io import load_result
 from planner.nlp.program import NLP
 from planner.solvers.multistart import BUDGET_FACTOR, MIN_BUDGET, start_vectors
-from robots.three_link import three_link_urdf
-
-Q0_DEG, QF_DEG = (-45.0, -180.0, 90.0), (0.0, 135.0, 0.0)
-
-
-@pytest.fixture(scope="module")
-def arm(tmp_path_factory):
-    path = tmp_path_factory.mktemp("arm") / "three_link.urdf"
-    path.write_text(three_link_urdf())
-    return robots.load(str(path))
+from tests.solvers.conftest import Q0_DEG, QF_DEG  # the arm fixture's move
 
 
 @pytest.fixture(scope="module")

@@ -7,19 +7,9 @@ import os
 import numpy as np
 import pytest
 
-import robots
 from planner import InvalidInputError, Problem, WorkerPool, batch, solve
-from robots.three_link import three_link_urdf
+from tests.solvers.conftest import Q0_DEG, QF_DEG  # the arm fixture's move
 from tests.solvers.executor_tasks import pid_and_square
-
-Q0_DEG, QF_DEG = (-45.0, -180.0, 90.0), (0.0, 135.0, 0.0)
-
-
-@pytest.fixture(scope="module")
-def arm(tmp_path_factory):
-    path = tmp_path_factory.mktemp("arm") / "three_link.urdf"
-    path.write_text(three_link_urdf())
-    return robots.load(str(path))
 
 
 @pytest.fixture(scope="module")
