@@ -52,6 +52,11 @@ class SampleBounds(PathConstraint):
         """Joints with a finite lower or upper bound."""
         return np.flatnonzero(np.isfinite(self.lower) | np.isfinite(self.upper))
 
+    def joint_columns(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(joint, sign) of each column, lower sides (+1) then upper (-1)."""
+        lo, hi = np.flatnonzero(np.isfinite(self.lower)), np.flatnonzero(np.isfinite(self.upper))
+        return np.concatenate([lo, hi]), np.concatenate([np.ones(lo.size), -np.ones(hi.size)])
+
     @property
     def screened(self) -> bool:
         """Only torque rows are screened: kinematic bounds are affine in x (fixed tf) and cheap,

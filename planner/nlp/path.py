@@ -65,6 +65,11 @@ class PathConstraint:
         """Joints (indices) a kinematic bound limits; empty for any other kind."""
         return np.empty(0, dtype=int)
 
+    def joint_columns(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(joint, sign) per column when each column's margin is sign x one joint's sampled quantity
+        plus a constant (bounds: the solver keeps their rows in that form); else None."""
+        return None
+
     @property
     def screened(self) -> bool:
         """True when the solver gets only the rows :meth:`screen` keeps; False: every row."""
@@ -76,9 +81,15 @@ class PathConstraint:
         raise NotImplementedError
 
     def _rows(self, smp: Samples, solver: bool) -> slice:
+        return self._row_slice(len(smp.s), solver)
+
+    def _row_slice(self, points: int, solver: bool) -> slice:
         start = 1 if (solver and self.fixed_start) else 0
-        stop = len(smp.s) - (1 if (solver and self.fixed_end) else 0)
-        return slice(start, stop)
+        return slice(start, points - (1 if (solver and self.fixed_end) else 0))
+
+    def solver_points(self, values: np.ndarray) -> np.ndarray:
+        """The entries of ``values`` (one per point of a grid) at the solver's points of that grid."""
+        return values[self._row_slice(len(values), True)]
 
     def margin_matrix(self, smp: Samples, solver: bool = False) -> np.ndarray:
         """Margins (N, columns); without the fixed boundary rows when ``solver``."""

@@ -302,10 +302,10 @@ class NLP:
             dtau = np.concatenate([dtau, last], axis=2)
         return Samples(s, t, T, *values, tau, *jacs, dtau)
 
-    def free_variable_basis(self, order: int) -> np.ndarray:
-        """d^order q_i / dt^order (N, nz) on the samples per free variable of joint i, at the problem's tf."""
-        T = float(self.problem.tf - self.problem.t0)
-        return self._free_maps("samples", self._grid_bases("samples"), T)[order]
+    def free_variable_basis(self, order: int, grid: str = "samples") -> np.ndarray:
+        """d^order q_i / dt^order (N, nz) on ``grid`` per free variable of joint i, at the problem's tf."""
+        grid, T = (grid if grid in self._grids else "samples"), float(self.problem.tf - self.problem.t0)
+        return self._free_maps(grid, self._grid_bases(grid), T)[order]
 
     def _grid_bases(self, grid: str) -> list[np.ndarray]:
         """The basis matrices of every order on ``grid``, built on first use."""

@@ -47,6 +47,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import cholesky, solve_triangular
 
+from planner.solvers.row_blocks import JointRows, StackedRows
+
 QP_TOL = 1e-10  # primal tolerance of the subproblems, scaled units
 MAX_GENERATION = 60  # working-set rounds per subproblem
 GROW_AFTER = 8  # rounds adding max(n, 20) rows; each later round adds twice the previous one's
@@ -63,34 +65,6 @@ DAQP_PROX_TOL = 1e-10  # its outer iterations stop there (default 1e-6: KKT resi
 DAQP_FAILURES, DAQP_SKIP = 3, 20
 
 
-class StackedRows:
-    """A row Jacobian kept as the blocks of its constraints, stacked without being copied.
-
-    The core only multiplies it by a vector and reads some of its rows; the blocks of
-    rows affine in x are built once, so copying them into one array at every evaluation
-    (6 MB on the README ur5 problem with its certification points) was the only work.
-    """
-
-    def __init__(self, blocks: list[np.ndarray]) -> None:
-        self.blocks = [np.asarray(b, dtype=float) for b in blocks]
-        self.offsets = np.cumsum([0] + [b.shape[0] for b in self.blocks])
-        self.shape = (int(self.offsets[-1]), self.blocks[0].shape[1] if self.blocks else 0)
-
-    def __matmul__(self, d: np.ndarray) -> np.ndarray:
-        return np.concatenate([b @ d for b in self.blocks]) if self.blocks else np.zeros(0)
-
-    def __getitem__(self, rows: np.ndarray) -> np.ndarray:
-        """The rows ``rows`` (integer indices) as one array, in that order."""
-        rows = np.asarray(rows, dtype=int)
-        out = np.empty((rows.size, self.shape[1]))
-        block = np.searchsorted(self.offsets, rows, side="right") - 1
-        for k, b in enumerate(self.blocks):
-            mine = block == k
-            if mine.any():
-                out[mine] = b[rows[mine] - self.offsets[k]]
-        return out
-
-
 @dataclass
 class Point:
     """A point of the SQP: cost, rows, worst violation; derivatives once evaluated."""
@@ -102,7 +76,7 @@ class Point:
     theta: float
     grad: np.ndarray | None = None
     H: np.ndarray | None = None
-    J: np.ndarray | StackedRows | None = None
+    J: np.ndarray | StackedRows | JointRows | None = None
     Jh: np.ndarray | None = None
 
 

@@ -4,9 +4,9 @@ The effort is a weighted sum of squared torques at the samples, so 2 J^T J from 
 torque Jacobian (each cost term's ``gauss_newton``) is its Hessian but for the
 second-order dynamics terms, at no extra cost; a structured secant update learns
 the rest. Every constraint row goes to the core, scaled by its column's size (its
-working set screens rows exactly, so ``refined`` hands it all of them); the
-equalities likewise. Few variables (12-200), thousands of cheap rows: each QP
-subproblem is small and dense.
+working set screens rows exactly, so ``refined`` hands it all of them), a bound's
+rows in per-joint form (:mod:`planner.solvers.row_blocks`); the equalities likewise.
+Few variables (12-200), thousands of cheap rows: each QP subproblem is small and dense.
 
 The core works in whitened coordinates u, x = W u (:mod:`planner.nlp.coordinates`):
 the paper's basis is nearly redundant at K >= 3 and, in the raw coefficients, the
@@ -54,7 +54,7 @@ from planner.nlp.costs import Acceleration
 from planner.nlp.program import NLP, Samples
 from planner.solvers.common import needs_dynamics, stacked_equalities
 from planner.solvers.outcome import Options, Outcome, Round
-from planner.solvers.qp_subproblem import StackedRows
+from planner.solvers.row_blocks import JointRows, QuantityRows, StackedRows
 from planner.solvers.sqp_core import Rows, SQPOptions, SQPProblem, minimize_sqp
 
 REGULARISER = 1e-6  # share of the scaled cost (1 at the initial guess)
@@ -112,10 +112,17 @@ def scaled_rows(nlp: NLP, constraints: list, whitening: Whitening | None = None)
     constant = [c.affine_in_coefficients and not nlp.free_time for c in constraints]
     kept: dict[int, np.ndarray] = {}
 
-    def scaled_jacobian(k: int, c, s: np.ndarray, smp) -> np.ndarray:
+    def scaled_jacobian(k: int, c, s: np.ndarray, smp) -> np.ndarray | JointRows | QuantityRows:
         if k in kept:
             return kept[k]
-        J = (c.jacobian(smp).reshape(-1, c.columns, nx) / s[None, :, None]).reshape(-1, nx)
+        per_joint = c.joint_columns()  # a bound: its rows in per-joint form (planner.solvers.row_blocks)
+        if per_joint is not None and constant[k]:  # kinematic, fixed final time: one basis row per point
+            D = c.solver_points(nlp.free_variable_basis(c.kinematic_order, "constraints"))
+            J = JointRows(D if whitening is None else D @ whitening.Wz, per_joint[0], per_joint[1] / s, nx)
+        elif per_joint is not None:  # torques (or a free final time): that quantity's Jacobian
+            J = QuantityRows(c.solver_points(smp.jacobian(c.quantity)), per_joint[0], per_joint[1] / s)
+        else:
+            J = (c.jacobian(smp).reshape(-1, c.columns, nx) / s[None, :, None]).reshape(-1, nx)
         if constant[k]:
             kept[k] = J
         return J

@@ -51,7 +51,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner.solvers.qp_subproblem import Point, StackedRows, Step, Subproblem, violation
+from planner.solvers.qp_subproblem import Point, Step, Subproblem, violation
+from planner.solvers.row_blocks import StackedRows
 from planner.solvers.sqp_stops import ACCEPTABLE, STALLED, acceptable, stalled
 
 RHO0 = 10.0  # initial penalty (cost scaled to about 1, rows scaled to their bound's size)
