@@ -23,7 +23,9 @@ from planner.nlp.assembly import problem_constraints
 from planner.nlp.path import TAPER_S
 from planner.nlp.program import NLP
 from planner.solvers.certify import violations
+from planner.solvers.sqp_stops import ACCEPTABLE
 
+CONVERGED = ("converged: stationary and feasible", "converged: no further decrease predicted")
 CASES = [  # robot, seed of random_moves, pair, cost reached, the cost main returned before (status)
     ("ur5", 5, 0, 2216.644, 4351.276),  # "failed from a feasible start": the cubic guess
     ("panda", 7, 2, 1218.051, 1772.371),  # the same; then at the acceptable level (3e-8 over)
@@ -43,9 +45,11 @@ def test_state_box_moves_are_certified(name, seed, pair, cost, before):
     assert res.cost <= before * (1 + 1e-3)
     nlp = NLP(problem)
     assert not violations(nlp, nlp.pack(res.trajectory), problem_constraints(problem))  # the dense check
-    # Fully converged: the two that stopped at the acceptable level (3e-8 and 7e-8 over) had
-    # QPs the solvers failed on, with the elastic variable's bound as small (qp_subproblem).
-    assert res.message == "converged: stationary and feasible"
+    # Fully converged by either of the core's two tests (panda's move ends on the second since the
+    # rows' products are summed per joint: one iteration more, the same cost to 4e-9), not at the
+    # acceptable level: the two that stopped there (3e-8 and 7e-8 over) had QPs the solvers failed
+    # on, with the elastic variable's bound as small (qp_subproblem).
+    assert res.message in CONVERGED and ACCEPTABLE not in res.message
 
 
 def test_backoff_tapers_next_to_fixed_ends_only():
