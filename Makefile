@@ -73,6 +73,7 @@ bench: $(STAMP) $(PEERS_STAMP)
 	$(BIN)/python benchmarks/bench_min_time.py
 	$(BIN)/python -m benchmarks.bench_torque_limits
 	$(BIN)/python -m benchmarks.bench_reliability
+	$(BIN)/python -m benchmarks.bench_high_dof
 
 clean:
 	rm -rf $(VENV) $(PEERS_VENV) build *.egg-info .pytest_cache .ruff_cache
