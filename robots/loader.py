@@ -37,7 +37,8 @@ def load(
             (a planar chain of N unit links, :mod:`robots.chain`), or an
             example-robot-data name (``"ur5"``, ``"panda"``, ``"kinova"``, ...).
         joints: joint names to plan, in model order; default: every 1-dof joint
-            except gripper, finger, hand, wheel and caster joints. The others are locked.
+            except those whose names hold one of ``robots.model.EXCLUDED_WORDS`` (gripper,
+            finger, thumb, hand, wheel, caster, suspension). The others are locked.
         package_dirs: where ``package://`` mesh URIs of a URDF file are resolved.
         reference: full-model configuration at which locked joints are held;
             default: the robot's reference posture (example-robot-data) or neutral.

@@ -13,7 +13,8 @@ from robots.geometry import GeometrySource, reduced_geometry
 
 # Joints left out by default: not part of an arm motion. Grippers, fingers and hands (tiago's 38 hand
 # joints), and a mobile base's wheels, casters and suspension (tiago_dual: 84 of its 101 1-dof joints).
-EXCLUDED_BY_DEFAULT = re.compile(r"finger|gripper|thumb|hand|wheel|caster|suspension", re.IGNORECASE)
+EXCLUDED_WORDS = ("gripper", "finger", "thumb", "hand", "wheel", "caster", "suspension")
+EXCLUDED_BY_DEFAULT = re.compile("|".join(EXCLUDED_WORDS), re.IGNORECASE)
 # A URDF bound this large (or non-finite) is no bound at all.
 NO_LIMIT = 1e10
 
@@ -244,9 +245,8 @@ def reduce(
         if not movable:
             raise InvalidInputError(f"robot '{name}' has no 1-dof joint to plan")
         raise InvalidInputError(
-            f"robot '{name}' has no joint to plan by default (gripper, finger, hand, wheel and caster "
-            "joints are left out): "
-            f"name them (joints=[...], CLI --joints) from: {', '.join(movable)}"
+            f"robot '{name}' has no joint to plan by default (joints named {', '.join(EXCLUDED_WORDS)} "
+            f"are left out): name them (joints=[...], CLI --joints) from: {', '.join(movable)}"
         )
     _refuse_mimic(name, joints, mimic or {})
     lock = [model.getJointId(n) for n in available if n not in joints]

@@ -12,7 +12,7 @@ Jacobian by a step and read a few of its rows (the working set). These forms ser
   and each column's joint and sign, J d is one (P, nz) @ (nz, n) product instead of a
   (P columns, nx) one, and nothing of size P x columns x nx is ever built. On talos (30
   joints, URDF limits, 1,500 points after certification) its position and velocity rows
-  are 2 x 90,300 x 180 entries dense: 130 MB, 19 ms a product.
+  are 2 x 90,300 x 180 entries dense: 130 MB each, and 19 ms for a product of all its rows.
 """
 
 from __future__ import annotations
@@ -51,10 +51,6 @@ class JointRows:
         at = self.joints[column][:, None] * self.nz + np.arange(self.nz)[None, :]
         out[np.arange(rows.size)[:, None], at] = self.coef[column][:, None] * self.D[point]
         return out
-
-    def dense(self) -> np.ndarray:
-        """Every row as one (P x C, nx) array (tests and small problems)."""
-        return self[np.arange(self.shape[0])]
 
 
 class QuantityRows:

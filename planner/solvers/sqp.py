@@ -110,7 +110,7 @@ def scaled_rows(nlp: NLP, constraints: list, whitening: Whitening | None = None)
     nx = nlp.nx
     # Rows affine in the coefficients have a constant Jacobian at a fixed final time: built once.
     constant = [c.affine_in_coefficients and not nlp.free_time for c in constraints]
-    kept: dict[int, np.ndarray] = {}
+    kept: dict[int, np.ndarray | JointRows | QuantityRows] = {}
 
     def scaled_jacobian(k: int, c, s: np.ndarray, smp) -> np.ndarray | JointRows | QuantityRows:
         if k in kept:

@@ -62,7 +62,7 @@ def test_joint_rows_place_each_column_on_its_joint():
     for p in range(3):
         expected[2 * p, 4:6] = D[p]
         expected[2 * p + 1, 0:2] = -0.5 * D[p]
-    np.testing.assert_array_equal(rows.dense(), expected)
+    np.testing.assert_array_equal(rows[np.arange(6)], expected)
     d = np.arange(7.0) - 3.0
     np.testing.assert_allclose(rows @ d, expected @ d, rtol=1e-15)
 
