@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 
 from planner.cli.args import parse_values
 from planner.cli.commands import check_outputs
@@ -56,6 +57,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     from planner.cli.problem_files import read_spec
     from planner.nlp.assembly import problem_constraints, problem_costs, problem_equalities
     from planner.solvers.dispatch import METHODS, check_options
+    from planner.solvers.necessary import impossible
 
     spec = read_spec(args.problem)
     problem = spec.build()
@@ -72,6 +74,9 @@ def cmd_check(args: argparse.Namespace) -> int:
     except InvalidInputError as exc:
         raise InvalidInputError(f"{args.problem}: {exc}") from None
     print("ok: " + describe(problem, costs, constraints + equalities, search))
+    never = impossible(problem, {c.name: c.tolerance for c in constraints})
+    if never is not None:  # a valid file, yet no plan can meet its limits: say so before any solve
+        print(f"fourier-plan: check: warning: {never}", file=sys.stderr)
     return EXIT_OK
 
 

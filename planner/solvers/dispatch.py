@@ -41,6 +41,7 @@ from planner.solvers.assemble import Timing, result
 from planner.solvers.auto_terms import DEFAULT_MAX_TERMS, DEFAULT_TERMS_TOL
 from planner.solvers.certify import Backend, refined, violations
 from planner.solvers.feasibility import diagnose, least_violation, unmet_equalities
+from planner.solvers.necessary import impossible
 from planner.solvers.outcome import Options, Outcome, SolveContext
 from planner.solvers.pool import WorkerPool
 from planner.solvers.workers import one_blas_thread
@@ -189,9 +190,12 @@ def _solve(problem: Problem, options: Options, x0, start: float) -> Result:
     reg = sqp.regulariser(nlp, initial, costs) if options.method == "sqp" else None
     ctx = SolveContext(costs, constraints, equalities, options, scale, guess, deadline, reg, cold=x0 is None)
     unmet = None
-    if nlp.free_final and not nlp.final_configuration_guess().converged:
+    never = impossible(problem, {c.name: c.tolerance for c in constraints})
+    if never is None and nlp.free_final and not nlp.final_configuration_guess().converged:
         unmet = unmet_equalities(nlp, equalities, guess)  # IK failed: is the goal reachable at all?
-    if unmet is not None:
+    if never is not None:  # a limit no trajectory of any form keeps: no search needed
+        outcome = Outcome(guess, Status.INFEASIBLE, never, diagnosis=never)
+    elif unmet is not None:
         outcome = unmet
     elif nlp.nx == 0:  # K = 0 with both boundary accelerations fixed: the quintic is unique
         message = "nothing to optimise: the boundary conditions fix the trajectory"

@@ -120,3 +120,20 @@ def test_bad_constraint_options_are_one_line_and_exit_2(capsys, extra, message):
     assert err.startswith("fourier-plan: error: ")
     assert message in err
     assert err.count("\n") == 1 and "Traceback" not in err
+
+
+def test_a_move_no_trajectory_can_make_exits_non_zero_at_once_and_check_warns(capsys, tmp_path):
+    """ur5's base joint 1.5 rad in 0.4 s (3.75 rad/s on average, URDF 3.15 rad/s): plan says why
+    on stderr and writes no file; check accepts the file (valid) and warns on stderr."""
+    qf = list(UR5_Q0)
+    qf[0] += 1.5
+    out = tmp_path / "plan.json"
+    code, _, err = run([*UR5, "--qf", *map(str, qf), "--tf", "0.4", "--out", str(out)], capsys)
+    assert code != 0 and not out.exists()
+    assert "must move 1.5 rad from the start to the end in 0.4 s (3.75 rad/s on average)" in err
+    assert "a final time of at least 0.476 s could" in err
+    problem = tmp_path / "fast.toml"
+    problem.write_text(f'robot = "ur5"\nq0 = {list(UR5_Q0)}\nqf = {qf}\ntf = 0.4\n')
+    code, stdout, err = run(["check", str(problem)], capsys)
+    assert code == 0 and stdout.startswith("ok: ur5")
+    assert err.startswith("fourier-plan: check: warning: velocity_limits: joint shoulder_pan_joint must move")

@@ -1,0 +1,123 @@
+"""Limits no trajectory of any form can keep: the velocity and acceleration bounds on the whole move.
+
+Checked before any solve. A joint that must travel |qf - q0| in T = tf - t0 needs an
+average speed |qf - q0| / T, so a velocity limit below it cannot be met (the mean
+value theorem), whatever the basis, the terms or the solver; likewise between joint
+via points. With an acceleration limit A and the boundary velocities v0, vf, the
+farthest a joint can go in T is full acceleration then full braking (:func:`farthest`),
+and |vf - v0| must not exceed A T. tiago_dual's torso (0.07 m/s) asked to rise
+0.223 m in 2 s made the least-violation search stop after 12 iterations and blame
+the head joint; this check names the torso at once and the final time that could do.
+"""
+
+from __future__ import annotations
+
+from itertools import pairwise
+
+import numpy as np
+
+from planner.model.problem import Problem
+
+DIGITS = 3  # significant digits of the figures quoted
+
+
+def _units(problem: Problem) -> list[str]:
+    """'m' for each prismatic joint, 'rad' for the others (the joint values' units)."""
+    model = problem.robot.model
+    return [
+        "m" if model.joints[model.getJointId(name)].shortname().startswith("JointModelP") else "rad"
+        for name in problem.robot.joints
+    ]
+
+
+def _g(value: float) -> str:
+    return f"{value:.{DIGITS}g}"
+
+
+def farthest(v0: float, vf: float, duration_s: float, accel: float) -> float:
+    """The largest displacement in ``duration_s`` from speed v0 to vf with |qdd| <= accel.
+
+    The speed is at most min(v0 + A t, vf + A (T - t)): full acceleration, then full
+    braking, switching at t1 = (vf - v0 + A T) / (2 A). Needs |vf - v0| <= A T.
+    """
+    T, A = duration_s, accel
+    t1 = (vf - v0 + A * T) / (2.0 * A)
+    return v0 * t1 + 0.5 * A * t1**2 + vf * (T - t1) + 0.5 * A * (T - t1) ** 2
+
+
+def _waypoints(problem: Problem) -> list[tuple[float, np.ndarray, str]]:
+    """(time [s], joint values, label) the plan must pass, in time order; the end at the latest tf."""
+    p = problem
+    points = [(p.t0, np.asarray(p.q0, dtype=float), "the start")]
+    vias = sorted((v for v in p.via_points if v.q is not None), key=lambda v: v.time)
+    points += [(v.time, np.asarray(v.q, dtype=float), f"the via point at t = {_g(v.time)} s") for v in vias]
+    if not p.free_final:
+        tf = p.tf if p.tf_range is None else p.tf_range[1]
+        points.append((tf, np.asarray(p.qf, dtype=float), "the end"))
+    return points
+
+
+def speed_limited(problem: Problem, tolerance: float = 0.0) -> str | None:
+    """The first joint whose velocity limit is below the average speed between two fixed waypoints."""
+    limits = np.asarray(problem.velocity_limits, dtype=float)
+    if not np.isfinite(limits).any():
+        return None
+    units = _units(problem)
+    points = _waypoints(problem)
+    for (ta, qa, la), (tb, qb, lb) in pairwise(points):
+        if not np.isfinite(tb):
+            continue
+        travel, duration = np.abs(qb - qa), tb - ta
+        short = np.flatnonzero(travel > (limits + tolerance) * duration)
+        if not short.size:
+            continue
+        j = int(short[np.argmax(travel[short] / limits[short])])
+        u, name = units[j], problem.robot.joints[j]
+        hint = ""
+        if lb == "the end" and la == "the start":
+            needed = problem.t0 + float(np.max(travel[np.isfinite(limits)] / limits[np.isfinite(limits)]))
+            hint = f"; a final time of at least {_g(needed)} s could"
+        return (
+            f"velocity_limits: joint {name} must move {_g(travel[j])} {u} from {la} to {lb} in "
+            f"{_g(duration)} s ({_g(travel[j] / duration)} {u}/s on average), above its limit of "
+            f"{_g(limits[j])} {u}/s: no trajectory can{hint}"
+        )
+    return None
+
+
+def acceleration_limited(problem: Problem, tolerance: float = 0.0) -> str | None:
+    """The first joint an acceleration limit keeps from covering the move in the fixed final time."""
+    p = problem
+    limits = np.asarray(p.accel_limits, dtype=float)
+    if not np.isfinite(limits).any() or p.free_final or p.tf_range is not None:
+        return None
+    units, T = _units(p), p.tf - p.t0
+    travel = np.asarray(p.qf, dtype=float) - np.asarray(p.q0, dtype=float)
+    qd0, qdf = np.asarray(p.qd0, dtype=float), np.asarray(p.qdf, dtype=float)
+    for j in np.flatnonzero(np.isfinite(limits)):
+        A, u, name = float(limits[j]) + tolerance, units[j], p.robot.joints[j]
+        if abs(qdf[j] - qd0[j]) > A * T:
+            return (
+                f"acceleration_limits: joint {name} must change speed by {_g(abs(qdf[j] - qd0[j]))} {u}/s "
+                f"in {_g(T)} s, more than its limit of {_g(limits[j])} {u}/s^2 allows: no trajectory can"
+            )
+        reach = farthest(qd0[j], qdf[j], T, A) if travel[j] >= 0 else farthest(-qd0[j], -qdf[j], T, A)
+        if abs(travel[j]) > reach:
+            return (
+                f"acceleration_limits: joint {name} must move {_g(abs(travel[j]))} {u} in {_g(T)} s, "
+                f"farther than the {_g(reach)} {u} that full acceleration then full braking at its limit "
+                f"of {_g(limits[j])} {u}/s^2 covers: no trajectory can; a longer final time could"
+            )
+    return None
+
+
+def impossible(problem: Problem, tolerances: dict[str, float]) -> str | None:
+    """Why no trajectory at all meets the problem's velocity or acceleration limits, or None.
+
+    ``tolerances``: the dense check's by constraint name, in the limits' units (a move that
+    needs a limit exceeded by less is left to the solver); a limit left out is not checked.
+    """
+    speed, accel = tolerances.get("velocity_limits"), tolerances.get("acceleration_limits")
+    return (None if speed is None else speed_limited(problem, speed)) or (
+        None if accel is None else acceleration_limited(problem, accel)
+    )
