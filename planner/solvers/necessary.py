@@ -1,6 +1,9 @@
-"""Limits no trajectory of any form can keep: the velocity and acceleration bounds on the whole move.
+"""Limits no trajectory of any form can keep: boundary velocities out of a bound, too fast a move.
 
-Checked before any solve. A joint that must travel |qf - q0| in T = tf - t0 needs an
+Checked before any solve. A joint that starts on a bound (the state box spans q0 to qf,
+so every joint does) moving out of it, or ends on one arriving from outside, leaves it
+whatever happens in between (z1 with a state box and a qdf into the box's inside took
+754 iterations, 21.6 s, to be found infeasible). A joint that must travel |qf - q0| in T = tf - t0 needs an
 average speed |qf - q0| / T, so a velocity limit below it cannot be met (the mean
 value theorem), whatever the basis, the terms or the solver; likewise between joint
 via points. With an acceleration limit A and the boundary velocities v0, vf, the
@@ -111,13 +114,51 @@ def acceleration_limited(problem: Problem, tolerance: float = 0.0) -> str | None
     return None
 
 
+def leaves_bounds(problem: Problem, name: str, tolerance: float = 0.0) -> str | None:
+    """The first joint that starts on a bound moving out, or ends on one arriving from outside.
+
+    ``name`` is "state_box" (the box spans q0 to qf: a boundary velocity must point into
+    it) or "position_limits"; ``tolerance`` [rad/s] is the outward speed still left to the solver.
+    """
+    p = problem
+    if p.free_final:
+        return None
+    q0, qf = np.asarray(p.q0, dtype=float), np.asarray(p.qf, dtype=float)
+    if name == "state_box":
+        lower, upper, what = np.minimum(q0, qf), np.maximum(q0, qf), "the box's"
+    else:
+        lower, upper, what = np.asarray(p.robot.lower), np.asarray(p.robot.upper), "its"
+    units = _units(p)
+    ends = (("starts", q0, np.asarray(p.qd0, dtype=float), "qd0", 1.0, "moving out of"),
+            ("ends", qf, np.asarray(p.qdf, dtype=float), "qdf", -1.0, "arriving from outside"))  # fmt: skip
+    for verb, q, qd, label, sign, how in ends:
+        for side, bound, out in (("lower", lower, -1.0), ("upper", upper, 1.0)):
+            on = np.isclose(q, bound, rtol=0.0, atol=1e-12)
+            bad = np.flatnonzero(on & (sign * out * qd > tolerance))
+            if bad.size:
+                j, u = int(bad[0]), units[int(bad[0])]
+                return (
+                    f"{name}: joint {p.robot.joints[j]} {verb} on {what} {side} bound {_g(q[j])} {u} with "
+                    f"{label} = {_g(qd[j])} {u}/s, {how} the bound: every trajectory leaves it"
+                )
+    return None
+
+
 def impossible(problem: Problem, tolerances: dict[str, float]) -> str | None:
-    """Why no trajectory at all meets the problem's velocity or acceleration limits, or None.
+    """Why no trajectory at all meets the problem's limits, or None (see the module docstring).
 
     ``tolerances``: the dense check's by constraint name, in the limits' units (a move that
-    needs a limit exceeded by less is left to the solver); a limit left out is not checked.
+    needs a limit exceeded by less is left to the solver); a constraint left out is not checked.
     """
-    speed, accel = tolerances.get("velocity_limits"), tolerances.get("acceleration_limits")
-    return (None if speed is None else speed_limited(problem, speed)) or (
-        None if accel is None else acceleration_limited(problem, accel)
+    checks = (
+        ("state_box", lambda tol: leaves_bounds(problem, "state_box", tol)),
+        ("position_limits", lambda tol: leaves_bounds(problem, "position_limits", tol)),
+        ("velocity_limits", lambda tol: speed_limited(problem, tol)),
+        ("acceleration_limits", lambda tol: acceleration_limited(problem, tol)),
     )
+    for name, check in checks:
+        if name in tolerances:
+            text = check(tolerances[name])
+            if text is not None:
+                return text
+    return None

@@ -11,7 +11,7 @@ import robots
 from planner import Problem, solve
 from planner.model.result import Status
 from planner.model.targets import ViaPoint
-from planner.solvers.necessary import acceleration_limited, farthest, speed_limited
+from planner.solvers.necessary import acceleration_limited, farthest, leaves_bounds, speed_limited
 
 TORSO_RISE_M = 0.2  # tiago's torso_lift_joint (prismatic, 0.07 m/s in its URDF) rises this much
 
@@ -105,4 +105,39 @@ def test_a_speed_change_beyond_the_acceleration_limit_is_named():
     assert acceleration_limited(problem) == (
         f"acceleration_limits: joint {ur5.joints[0]} must change speed by 1 rad/s in 2 s, more than "
         "its limit of 0.4 rad/s^2 allows: no trajectory can"
+    )
+
+
+def test_a_boundary_velocity_out_of_the_state_box_is_named_at_once():
+    """The box spans q0 to qf: panda's joint 1 ending on its lower side (qf < q0) with qdf > 0
+    arrives from below the box, and starting on its upper side with qd0 > 0 leaves it. (z1's
+    like move took 754 iterations, 21.6 s, to be found infeasible by the search.)"""
+    panda = robots.load("panda")
+    q0 = np.array([0.0, -0.5, 0.0, -2.0, 0.0, 1.6, 0.8])
+    qf = q0 - 0.3
+    qdf = np.zeros(7)
+    qdf[1] = 0.2
+    res = solve(Problem(panda, q0, qf, tf=2.0, qdf=qdf, state_box=True))
+    assert res.status == Status.INFEASIBLE and res.nit == 0
+    assert res.message == (
+        f"state_box: joint {panda.joints[1]} ends on the box's lower bound -0.8 rad with qdf = 0.2 rad/s, "
+        "arriving from outside the bound: every trajectory leaves it"
+    )
+    assert leaves_bounds(Problem(panda, q0, qf, tf=2.0, qd0=qdf, state_box=True), "state_box").startswith(
+        f"state_box: joint {panda.joints[1]} starts on the box's upper bound -0.5 rad with qd0 = 0.2 rad/s"
+    )
+    # Into the box: nothing to report.
+    assert leaves_bounds(Problem(panda, q0, qf, tf=2.0, qdf=-qdf, state_box=True), "state_box") is None
+
+
+def test_a_start_on_a_position_limit_moving_out_is_named():
+    """ur5's elbow starting exactly on its URDF upper limit with qd0 > 0."""
+    ur5 = robots.load("ur5")
+    q0 = np.array([0.0, -1.2, 1.0, -1.4, -1.5, 0.0])
+    q0[2] = ur5.upper[2]
+    qd0 = np.zeros(6)
+    qd0[2] = 0.1
+    assert leaves_bounds(Problem(ur5, q0, q0 - 0.2, tf=2.0, qd0=qd0), "position_limits") == (
+        f"position_limits: joint {ur5.joints[2]} starts on its upper bound {ur5.upper[2]:.3g} rad with "
+        "qd0 = 0.1 rad/s, moving out of the bound: every trajectory leaves it"
     )
