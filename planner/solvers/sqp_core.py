@@ -255,7 +255,11 @@ def minimize_sqp(problem: SQPProblem, x0: np.ndarray, options: SQPOptions | None
                         break
             alpha *= 0.5
         if accepted is None:
-            if pred <= 0 and p.theta <= opt.feas_tol:  # no model decrease left: converged
+            # Converged if nothing is left to gain: no model decrease at all, or (at a feasible
+            # point) none in the cost beyond tol, only the removal of a violation within
+            # feas_tol that the QP's own accuracy cannot deliver (Example 1 state-constrained:
+            # 15 failed searches, damping up to MU_MAX, on one CPU and none on another).
+            if p.theta <= opt.feas_tol and (pred <= 0 or -(gd + 0.5 * dHd) <= scale):
                 status, message = "success", "converged: no further decrease predicted"
                 record(0.0)
                 break

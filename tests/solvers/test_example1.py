@@ -43,6 +43,16 @@ def test_known_optima(results):
     assert results["free_time"].cost == pytest.approx(12.186, rel=1e-4)
 
 
+def test_every_case_stops_on_a_convergence_test_in_few_iterations(results):
+    """11, 13 and 14 iterations measured. On one CPU the state-constrained case went on with 15
+    failed line searches (damping raised to its limit) at its optimum, 26 in all: the steps only
+    removed a violation of 2e-12, within the feasibility tolerance, which the QP's own accuracy
+    could not deliver; the core now calls that converged. 20 leaves room for another CPU's path."""
+    for case, res in results.items():
+        assert res.message.startswith("converged:"), (case, res.message)
+        assert res.nit <= 20, (case, res.nit)
+
+
 def test_state_box_holds_on_a_dense_grid(results):
     res = results["state_constrained"]
     tr = res.trajectory
