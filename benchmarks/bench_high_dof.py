@@ -15,13 +15,11 @@ per joint).
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import time
-from importlib.metadata import version
 from pathlib import Path
 
 import robots
+from benchmarks.common.machine import machine_info
 from benchmarks.common.moves import random_moves
 from planner import Problem, solve
 from planner.io import write_json_atomic
@@ -56,11 +54,7 @@ def main() -> None:
                 f"{row['constraint_points']:>8}{row['time_s']:>8.1f}s",
                 flush=True,
             )
-    machine = {
-        "platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count(),
-        "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS"),
-        "versions": {p: version(p) for p in ("numpy", "scipy", "pin", "daqp", "piqp")},
-    }  # fmt: skip
+    machine = machine_info()
     write_json_atomic({"machine": machine, "seed": SEED, "rows": rows}, args.out)
     print(f"\nwrote {args.out}")
 

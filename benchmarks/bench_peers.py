@@ -56,6 +56,7 @@ if __package__ in (None, ""):  # run as a script: make the repository root impor
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks.common.evaluate import DEFAULT_POINTS, Case, evaluate
+from benchmarks.common.machine import blas_kernels
 from benchmarks.peers.cases import CHAIN_ACCEL, TERMS_SWEEP, cases, clearance, fixed_time, peer_limitation
 from planner import METHODS, Problem, Trajectory, solve
 
@@ -447,6 +448,7 @@ def machine(crocoddyl_versions: dict | None) -> dict:
             git("status", "--porcelain", "--untracked-files=no", "--", ".", ":!benchmarks/results")
         ),
         "cpu": cpu,
+        "blas": blas_kernels(),
         "cores": os.cpu_count(),
         "platform": platform.platform(),
         "python": platform.python_version(),

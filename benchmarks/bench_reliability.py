@@ -18,8 +18,6 @@ solution of this form (the message says which constraints cannot be met together
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import statistics
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -29,6 +27,7 @@ import numpy as np
 import pinocchio as pin
 
 import robots
+from benchmarks.common.machine import machine_info
 from benchmarks.common.moves import random_moves
 from planner import Problem, solve
 from planner.dynamics.kinematics import frame_id, frame_pose
@@ -106,9 +105,7 @@ def main() -> None:
     for r in rows:
         if r["status"] != "success":
             print(f"  {r['robot']} move {r['move']} {r['setting']}: {r['status']}: {r['message'][:160]}")
-    machine = {"platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count(),
-               "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS"),
-               "pin": pin.__version__}  # fmt: skip
+    machine = machine_info()
     report = {"machine": machine, "seed": SEED, "rows": rows, "success": ok, "count": len(rows)}
     write_json_atomic(report, args.out)
 

@@ -22,16 +22,14 @@ most 1 rad per joint, clipped likewise; tf 2 s, default settings).
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import statistics
 import time
-from importlib.metadata import version
 from pathlib import Path
 
 import numpy as np
 
 import robots
+from benchmarks.common.machine import VERSIONS, machine_info
 from benchmarks.common.moves import random_moves
 from planner import Problem, solve
 from planner.io import write_json_atomic
@@ -135,11 +133,7 @@ def main() -> None:
             f"random pairs {robot:<13} sqp          {ok}/{len(results)} success, median "
             f"{pairs[robot]['median_time_s'] * 1e3:.0f} ms, max {pairs[robot]['max_time_s'] * 1e3:.0f} ms"
         )
-    machine = {
-        "platform": platform.platform(), "python": platform.python_version(), "cpus": os.cpu_count(),
-        "OPENBLAS_NUM_THREADS": os.environ.get("OPENBLAS_NUM_THREADS"),
-        "versions": {p: version(p) for p in ("numpy", "scipy", "pin", "daqp", "piqp", "casadi")},
-    }  # fmt: skip
+    machine = machine_info((*VERSIONS, "casadi"))
     write_json_atomic(
         {"machine": machine, "rows": rows, "chain_time_exponent": exponents, "random_pairs": pairs}, args.out
     )

@@ -44,6 +44,7 @@ sys.path.insert(0, str(ROOT))
 
 import robots  # noqa: E402
 from benchmarks.common.evaluate import Case, evaluate  # noqa: E402
+from benchmarks.common.machine import blas_kernels, cpu_model  # noqa: E402
 from planner import Problem, WorkerPool, solve  # noqa: E402
 from planner.model.basis import Trajectory  # noqa: E402
 from planner.model.paper import example1  # noqa: E402
@@ -68,6 +69,8 @@ def machine() -> dict:
         "python": platform.python_version(),
         "platform": platform.platform(),
         "processor": platform.processor() or platform.machine(),
+        "cpu": cpu_model(),
+        "blas": blas_kernels(),
         "cores": os.cpu_count(),
         "load_average": os.getloadavg(),
         "numpy": np.__version__,

@@ -14,14 +14,13 @@ totals; writes benchmarks/results/torque_limits.json with the machine.
 from __future__ import annotations
 
 import argparse
-import os
-import platform
 import time
 from pathlib import Path
 
 import numpy as np
 
 import robots
+from benchmarks.common.machine import machine_info
 from benchmarks.common.moves import random_moves
 from planner import Problem, solve
 from planner.dynamics.inverse import inverse_dynamics
@@ -90,8 +89,7 @@ def main() -> None:
         f"{summary['staged_dearer_by_0.1pct']}; total time direct {d['time_s']:.1f} s, "
         f"staged {s['time_s']:.1f} s"
     )
-    machine = {"platform": platform.platform(), "python": platform.python_version(),
-               "cpus": os.cpu_count(), "blas_threads": os.environ.get("OPENBLAS_NUM_THREADS")}  # fmt: skip
+    machine = machine_info()
     write_json_atomic({"machine": machine, "rows": rows, "summary": summary}, args.out)
 
 
