@@ -45,6 +45,7 @@ class Robot:
     upper: np.ndarray = field(init=False)
     velocity_limit: np.ndarray = field(init=False)
     effort_limit: np.ndarray = field(init=False)
+    prismatic: np.ndarray = field(init=False)  # per joint: True if it slides (values in [m], not [rad])
     _idx_q: np.ndarray = field(init=False, repr=False)
     _continuous: np.ndarray = field(init=False, repr=False)
     _reordered: bool = field(init=False, repr=False)
@@ -53,9 +54,10 @@ class Robot:
 
     def __post_init__(self) -> None:
         model = self.model
-        idx_q, continuous, lower, upper, vel, eff = [], [], [], [], [], []
+        idx_q, continuous, lower, upper, vel, eff, sliding = [], [], [], [], [], [], []
         for jid in range(1, model.njoints):
             joint = model.joints[jid]
+            sliding.append(joint.shortname().startswith("JointModelP"))  # PX, PY, PZ, PrismaticUnaligned
             idx_q.append(joint.idx_q)
             idx_v = joint.idx_v
             is_continuous = joint.nq == 2
@@ -83,6 +85,7 @@ class Robot:
         set_(self, "upper", np.array(upper))
         set_(self, "velocity_limit", np.array(vel))
         set_(self, "effort_limit", np.array(eff))
+        set_(self, "prismatic", np.array(sliding, dtype=bool))
         set_(self, "_geometries", {})
 
     @property

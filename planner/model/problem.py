@@ -384,6 +384,7 @@ class Problem:
             bad = np.flatnonzero(np.abs(value) > limit + 1e-12)
             if bad.size:
                 i = int(bad[0])
+                unit = unit.replace("rad", "m") if robot.prismatic[i] else unit
                 raise InvalidInputError(
                     f"{what}[{i}] = {value[i]:.6g} {unit} for joint '{joints[i]}' exceeds its limit "
                     f"{limit[i]:.6g} {unit}"

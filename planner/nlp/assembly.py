@@ -75,15 +75,25 @@ def problem_constraints(problem: Problem) -> list[PathConstraint]:
     out: list[PathConstraint] = []
     robot, p = problem.robot, problem
     joints = robot.joints
+    sliding = tuple(bool(b) for b in robot.prismatic)
     fixed_q_end = not p.free_final
     if p.position_limits and (np.isfinite(robot.lower).any() or np.isfinite(robot.upper).any()):
         out.append(
-            SampleBounds("position_limits", "q", robot.lower, robot.upper, True, fixed_q_end, joints=joints)
+            SampleBounds(
+                "position_limits",
+                "q",
+                robot.lower,
+                robot.upper,
+                True,
+                fixed_q_end,
+                joints=joints,
+                prismatic=sliding,
+            )
         )
     if p.state_box:
         lo = np.minimum(p.q0, p.qf)
         hi = np.maximum(p.q0, p.qf)
-        out.append(SampleBounds("state_box", "q", lo, hi, True, True, joints=joints))
+        out.append(SampleBounds("state_box", "q", lo, hi, True, True, joints=joints, prismatic=sliding))
     fixed_a0, fixed_af = p.qdd0 is not None, p.qddf is not None
     kinds = [
         ("velocity_limits", "qd", p.velocity_limits, True, True),
@@ -93,7 +103,8 @@ def problem_constraints(problem: Problem) -> list[PathConstraint]:
     ]
     for name, quantity, limits, start, end in kinds:
         if np.isfinite(limits).any():
-            out.append(SampleBounds(name, quantity, *_limit_bounds(limits), start, end, joints=joints))
+            bounds = _limit_bounds(limits)
+            out.append(SampleBounds(name, quantity, *bounds, start, end, joints=joints, prismatic=sliding))
     if p.obstacles or p.self_collision:
         out.extend(distance_constraints(p))
     return out

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.nlp.path import UNITS, PathConstraint
+from planner.nlp.path import PRISMATIC_UNITS, UNITS, PathConstraint
 from planner.nlp.program import Samples
 
 SCREEN_FRACTION = 0.1  # a row joins the NLP once its margin is below this share of the span
@@ -21,7 +21,8 @@ class SampleBounds(PathConstraint):
     conditions fix (``fixed_start``/``fixed_end``) are left out of the solver's
     rows, because no decision variable can move them; the dense check reads them.
     ``tolerance`` is the violation [quantity's unit] accepted on the dense grid.
-    ``joints`` (names) only serve messages.
+    ``joints`` (names) and ``prismatic`` (per joint: values in [m], torques in [N]) only
+    serve messages.
     """
 
     name: str
@@ -32,6 +33,7 @@ class SampleBounds(PathConstraint):
     fixed_end: bool = False
     tolerance: float = 1e-6
     joints: tuple[str, ...] = ()
+    prismatic: tuple[bool, ...] = ()
 
     @property
     def needs_dynamics(self) -> bool:
@@ -66,8 +68,14 @@ class SampleBounds(PathConstraint):
 
     @property
     def unit(self) -> str:  # type: ignore[override]
-        """Unit of the bounded quantity."""
+        """Unit of the bounded quantity (of a revolute joint's: see :meth:`joint_unit`)."""
         return UNITS.get(self.quantity, "")
+
+    def joint_unit(self, joint: int) -> str:
+        """Unit of the bounded quantity at ``joint``: [m], [m/s], ..., [N] if it is prismatic."""
+        if joint < len(self.prismatic) and self.prismatic[joint]:
+            return PRISMATIC_UNITS.get(self.quantity, "")
+        return self.unit
 
     @property
     def columns(self) -> int:
@@ -133,7 +141,7 @@ class SampleBounds(PathConstraint):
             else f"{self.quantity} leaves its {side} bound"
         )
         return (
-            f"{self.name}: {what} by up to {-m[row, col]:.3g} {self.unit} at joint {name} "
+            f"{self.name}: {what} by up to {-m[row, col]:.3g} {self.joint_unit(joint)} at joint {name} "
             f"(t = {smp.t[row]:.3g} s)"
         )
 

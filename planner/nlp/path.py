@@ -22,6 +22,7 @@ from planner.nlp.program import Samples
 BACKOFF = 0.1  # share of the tolerance the solver keeps as margin at its points (see backoff)
 TAPER_S = 0.01  # ... tapered to 0 over this much normalised time next to a fixed boundary sample
 UNITS = {"q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "qddd": "rad/s^3", "tau": "N m"}
+PRISMATIC_UNITS = {"q": "m", "qd": "m/s", "qdd": "m/s^2", "qddd": "m/s^3", "tau": "N"}  # a sliding joint's
 
 
 class PathConstraint:

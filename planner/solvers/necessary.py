@@ -26,11 +26,7 @@ DIGITS = 3  # significant digits of the figures quoted
 
 def _units(problem: Problem) -> list[str]:
     """'m' for each prismatic joint, 'rad' for the others (the joint values' units)."""
-    model = problem.robot.model
-    return [
-        "m" if model.joints[model.getJointId(name)].shortname().startswith("JointModelP") else "rad"
-        for name in problem.robot.joints
-    ]
+    return ["m" if sliding else "rad" for sliding in problem.robot.prismatic]
 
 
 def _g(value: float) -> str:
