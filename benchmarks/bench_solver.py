@@ -5,7 +5,8 @@ Prints one table (case, method, cost, status, iterations, time, speed-up over th
 reference method, cost ratio) and writes benchmarks/results/solver.json with the
 machine. Every case is solved by every method in the same process, one after the
 other, so the ratios hold on a noisy machine; sqp times are the median of
-``--repeats`` runs, slsqp and Nelder-Mead run once (seconds to minutes each). On
+``--repeats`` runs, split around the others' (repeats // 2 before them, the rest after), slsqp
+and Nelder-Mead run once (seconds to minutes each). On
 Example 1 the CasADi + IPOPT Hermite-Simpson collocation (benchmarks/peers, 100
 intervals, from the cubic) is timed too: the median of ``--repeats`` solver calls
 (its build, a few hundred ms, not counted), its own objective printed as the cost.
@@ -58,12 +59,20 @@ def random_pairs(name: str, count: int, seed: int) -> list[Problem]:
     return [Problem(robot, q0, qf, tf=2.0) for q0, qf in random_moves(robot, count, seed)]
 
 
-def measure(problem: Problem, method: str, repeats: int) -> dict:
+def timed_runs(problem: Problem, method: str, repeats: int) -> tuple[list[float], object]:
+    """Wall times [s] of ``repeats`` solves with ``method``, and the last Result (None if none ran)."""
     times, res = [], None
     for _ in range(repeats):
         start = time.perf_counter()
         res = solve(problem, method=method)
         times.append(time.perf_counter() - start)
+    return times, res
+
+
+def measure(problem: Problem, method: str, repeats: int, earlier: list[float] = ()) -> dict:
+    """The row of ``method``: ``repeats`` runs in all, counting the ``earlier`` times; their median."""
+    times, res = timed_runs(problem, method, repeats - len(earlier))
+    times = [*earlier, *times]
     return {"method": method, "cost": res.cost, "status": str(res.status), "iterations": res.nit,
             "evaluations": res.nfev, "time_s": statistics.median(times), "runs": repeats}  # fmt: skip
 
@@ -96,8 +105,12 @@ def main() -> None:
     print(f"{'case':<26} {'method':<12} {'cost':>12} {'status':<20} {'nit':>4} {'time':>10} {'ratio':>8}")
     for name, problem, methods in cases(args.quick):
         reference = None
+        # sqp's runs are split around the others' (one before, the rest after), so a slow
+        # stretch of a shared machine is less likely to fall on one side of the ratio only.
+        before = {"sqp": timed_runs(problem, "sqp", args.repeats // 2)[0]} if args.repeats > 1 else {}
         for method in methods:
-            row = {"case": name, **measure(problem, method, args.repeats if method == "sqp" else 1)}
+            repeats = args.repeats if method == "sqp" else 1
+            row = {"case": name, **measure(problem, method, repeats, before.get(method, []))}
             reference = reference or row
             row["speedup_vs_" + reference["method"]] = reference["time_s"] / row["time_s"]
             row["cost_ratio"] = row["cost"] / reference["cost"]
