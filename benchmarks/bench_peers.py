@@ -56,7 +56,7 @@ if __package__ in (None, ""):  # run as a script: make the repository root impor
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from benchmarks.common.evaluate import DEFAULT_POINTS, Case, evaluate
-from benchmarks.common.machine import blas_kernels
+from benchmarks.common.machine import blas_kernels, cpu_model
 from benchmarks.peers.cases import CHAIN_ACCEL, TERMS_SWEEP, cases, clearance, fixed_time, peer_limitation
 from planner import METHODS, Problem, Trajectory, solve
 
@@ -429,13 +429,6 @@ def machine(crocoddyl_versions: dict | None) -> dict:
     import pinocchio
     import scipy
 
-    cpu = platform.processor()
-    with contextlib.suppress(OSError):
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-
     def git(*cmd: str) -> str:
         try:
             return subprocess.run(["git", *cmd], capture_output=True, text=True, check=False).stdout.strip()
@@ -447,7 +440,7 @@ def machine(crocoddyl_versions: dict | None) -> dict:
         "uncommitted_changes": bool(
             git("status", "--porcelain", "--untracked-files=no", "--", ".", ":!benchmarks/results")
         ),
-        "cpu": cpu,
+        "cpu": cpu_model(),
         "blas": blas_kernels(),
         "cores": os.cpu_count(),
         "platform": platform.platform(),

@@ -15,6 +15,8 @@ from robots.geometry import GeometrySource, reduced_geometry
 # joints), and a mobile base's wheels, casters and suspension (tiago_dual: 84 of its 101 1-dof joints).
 EXCLUDED_WORDS = ("gripper", "finger", "thumb", "hand", "wheel", "caster", "suspension")
 EXCLUDED_BY_DEFAULT = re.compile("|".join(EXCLUDED_WORDS), re.IGNORECASE)
+# Pinocchio's 1-dof sliding joints (a planar or free-flyer joint is never a planned joint).
+PRISMATIC_JOINTS = frozenset({"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"})
 # A URDF bound this large (or non-finite) is no bound at all.
 NO_LIMIT = 1e10
 
@@ -57,7 +59,7 @@ class Robot:
         idx_q, continuous, lower, upper, vel, eff, sliding = [], [], [], [], [], [], []
         for jid in range(1, model.njoints):
             joint = model.joints[jid]
-            sliding.append(joint.shortname().startswith("JointModelP"))  # PX, PY, PZ, PrismaticUnaligned
+            sliding.append(joint.shortname() in PRISMATIC_JOINTS)
             idx_q.append(joint.idx_q)
             idx_v = joint.idx_v
             is_continuous = joint.nq == 2

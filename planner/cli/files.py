@@ -74,7 +74,7 @@ def cmd_check(args: argparse.Namespace) -> int:
     except InvalidInputError as exc:
         raise InvalidInputError(f"{args.problem}: {exc}") from None
     print("ok: " + describe(problem, costs, constraints + equalities, search))
-    never = impossible(problem, {c.name: c.tolerance for c in constraints})
+    never = impossible(problem, constraints)
     if never is not None:  # a valid file, yet no plan can meet its limits: say so before any solve
         print(f"fourier-plan: check: warning: {never}", file=sys.stderr)
     return EXIT_OK

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.nlp.path import PRISMATIC_UNITS, UNITS, PathConstraint
+from planner.nlp.path import PathConstraint, quantity_unit
 from planner.nlp.program import Samples
 
 SCREEN_FRACTION = 0.1  # a row joins the NLP once its margin is below this share of the span
@@ -69,13 +69,11 @@ class SampleBounds(PathConstraint):
     @property
     def unit(self) -> str:  # type: ignore[override]
         """Unit of the bounded quantity (of a revolute joint's: see :meth:`joint_unit`)."""
-        return UNITS.get(self.quantity, "")
+        return quantity_unit(self.quantity)
 
     def joint_unit(self, joint: int) -> str:
         """Unit of the bounded quantity at ``joint``: [m], [m/s], ..., [N] if it is prismatic."""
-        if joint < len(self.prismatic) and self.prismatic[joint]:
-            return PRISMATIC_UNITS.get(self.quantity, "")
-        return self.unit
+        return quantity_unit(self.quantity, joint < len(self.prismatic) and self.prismatic[joint])
 
     @property
     def columns(self) -> int:

@@ -25,6 +25,11 @@ UNITS = {"q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "qddd": "rad/s^3", "tau": 
 PRISMATIC_UNITS = {"q": "m", "qd": "m/s", "qdd": "m/s^2", "qddd": "m/s^3", "tau": "N"}  # a sliding joint's
 
 
+def quantity_unit(quantity: str, prismatic: bool = False) -> str:
+    """Unit of a joint's q, qd, qdd, qddd or tau: [rad], [rad/s], ..., [N m]; [m], ..., [N] if it slides."""
+    return (PRISMATIC_UNITS if prismatic else UNITS).get(quantity, "")
+
+
 class PathConstraint:
     """Margins (N, columns) >= 0 along the path; subclasses give the matrix, its Jacobian, a screen.
 

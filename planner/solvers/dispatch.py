@@ -190,7 +190,7 @@ def _solve(problem: Problem, options: Options, x0, start: float) -> Result:
     reg = sqp.regulariser(nlp, initial, costs) if options.method == "sqp" else None
     ctx = SolveContext(costs, constraints, equalities, options, scale, guess, deadline, reg, cold=x0 is None)
     unmet = None
-    never = impossible(problem, {c.name: c.tolerance for c in constraints})
+    never = impossible(problem, constraints)
     if never is None and nlp.free_final and not nlp.final_configuration_guess().converged:
         unmet = unmet_equalities(nlp, equalities, guess)  # IK failed: is the goal reachable at all?
     if never is not None:  # a limit no trajectory of any form keeps: no search needed

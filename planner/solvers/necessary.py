@@ -20,13 +20,14 @@ from itertools import pairwise
 import numpy as np
 
 from planner.model.problem import Problem
+from planner.nlp.path import PathConstraint, quantity_unit
 
 DIGITS = 3  # significant digits of the figures quoted
 
 
-def _units(problem: Problem) -> list[str]:
-    """'m' for each prismatic joint, 'rad' for the others (the joint values' units)."""
-    return ["m" if sliding else "rad" for sliding in problem.robot.prismatic]
+def _unit(problem: Problem, joint: int, quantity: str) -> str:
+    """Unit of ``quantity`` (q, qd, qdd) at ``joint``: [rad], [rad/s], ... or [m], [m/s], ... if it slides."""
+    return quantity_unit(quantity, bool(problem.robot.prismatic[joint]))
 
 
 def _g(value: float) -> str:
@@ -61,7 +62,6 @@ def speed_limited(problem: Problem, tolerance: float = 0.0) -> str | None:
     limits = np.asarray(problem.velocity_limits, dtype=float)
     if not np.isfinite(limits).any():
         return None
-    units = _units(problem)
     points = _waypoints(problem)
     for (ta, qa, la), (tb, qb, lb) in pairwise(points):
         if not np.isfinite(tb):
@@ -71,15 +71,15 @@ def speed_limited(problem: Problem, tolerance: float = 0.0) -> str | None:
         if not short.size:
             continue
         j = int(short[np.argmax(travel[short] / limits[short])])
-        u, name = units[j], problem.robot.joints[j]
+        u, us, name = _unit(problem, j, "q"), _unit(problem, j, "qd"), problem.robot.joints[j]
         hint = ""
         if lb == "the end" and la == "the start":
             needed = problem.t0 + float(np.max(travel[np.isfinite(limits)] / limits[np.isfinite(limits)]))
             hint = f"; a final time of at least {_g(needed)} s could"
         return (
             f"velocity_limits: joint {name} must move {_g(travel[j])} {u} from {la} to {lb} in "
-            f"{_g(duration)} s ({_g(travel[j] / duration)} {u}/s on average), above its limit of "
-            f"{_g(limits[j])} {u}/s: no trajectory can{hint}"
+            f"{_g(duration)} s ({_g(travel[j] / duration)} {us} on average), above its limit of "
+            f"{_g(limits[j])} {us}: no trajectory can{hint}"
         )
     return None
 
@@ -90,22 +90,23 @@ def acceleration_limited(problem: Problem, tolerance: float = 0.0) -> str | None
     limits = np.asarray(p.accel_limits, dtype=float)
     if not np.isfinite(limits).any() or p.free_final or p.tf_range is not None:
         return None
-    units, T = _units(p), p.tf - p.t0
+    T = p.tf - p.t0
     travel = np.asarray(p.qf, dtype=float) - np.asarray(p.q0, dtype=float)
     qd0, qdf = np.asarray(p.qd0, dtype=float), np.asarray(p.qdf, dtype=float)
     for j in np.flatnonzero(np.isfinite(limits)):
-        A, u, name = float(limits[j]) + tolerance, units[j], p.robot.joints[j]
+        A, name = float(limits[j]) + tolerance, p.robot.joints[j]
+        u, us, uss = _unit(p, j, "q"), _unit(p, j, "qd"), _unit(p, j, "qdd")
         if abs(qdf[j] - qd0[j]) > A * T:
             return (
-                f"acceleration_limits: joint {name} must change speed by {_g(abs(qdf[j] - qd0[j]))} {u}/s "
-                f"in {_g(T)} s, more than its limit of {_g(limits[j])} {u}/s^2 allows: no trajectory can"
+                f"acceleration_limits: joint {name} must change speed by {_g(abs(qdf[j] - qd0[j]))} {us} "
+                f"in {_g(T)} s, more than its limit of {_g(limits[j])} {uss} allows: no trajectory can"
             )
         reach = farthest(qd0[j], qdf[j], T, A) if travel[j] >= 0 else farthest(-qd0[j], -qdf[j], T, A)
         if abs(travel[j]) > reach:
             return (
                 f"acceleration_limits: joint {name} must move {_g(abs(travel[j]))} {u} in {_g(T)} s, "
                 f"farther than the {_g(reach)} {u} that full acceleration then full braking at its limit "
-                f"of {_g(limits[j])} {u}/s^2 covers: no trajectory can; a longer final time could"
+                f"of {_g(limits[j])} {uss} covers: no trajectory can; a longer final time could"
             )
     return None
 
@@ -124,7 +125,6 @@ def leaves_bounds(problem: Problem, name: str, tolerance: float = 0.0) -> str | 
         lower, upper, what = np.minimum(q0, qf), np.maximum(q0, qf), "the box's"
     else:
         lower, upper, what = np.asarray(p.robot.lower), np.asarray(p.robot.upper), "its"
-    units = _units(p)
     ends = (("starts", q0, np.asarray(p.qd0, dtype=float), "qd0", 1.0, "moving out of"),
             ("ends", qf, np.asarray(p.qdf, dtype=float), "qdf", -1.0, "arriving from outside"))  # fmt: skip
     for verb, q, qd, label, sign, how in ends:
@@ -132,20 +132,22 @@ def leaves_bounds(problem: Problem, name: str, tolerance: float = 0.0) -> str | 
             on = np.isclose(q, bound, rtol=0.0, atol=1e-12)
             bad = np.flatnonzero(on & (sign * out * qd > tolerance))
             if bad.size:
-                j, u = int(bad[0]), units[int(bad[0])]
+                j = int(bad[0])
+                u, us = _unit(p, j, "q"), _unit(p, j, "qd")
                 return (
                     f"{name}: joint {p.robot.joints[j]} {verb} on {what} {side} bound {_g(q[j])} {u} with "
-                    f"{label} = {_g(qd[j])} {u}/s, {how} the bound: every trajectory leaves it"
+                    f"{label} = {_g(qd[j])} {us}, {how} the bound: every trajectory leaves it"
                 )
     return None
 
 
-def impossible(problem: Problem, tolerances: dict[str, float]) -> str | None:
+def impossible(problem: Problem, constraints: list[PathConstraint]) -> str | None:
     """Why no trajectory at all meets the problem's limits, or None (see the module docstring).
 
-    ``tolerances``: the dense check's by constraint name, in the limits' units (a move that
-    needs a limit exceeded by less is left to the solver); a constraint left out is not checked.
+    Only the kinds among ``constraints`` (the problem's, planner.nlp.assembly) are checked, each
+    with its dense-check tolerance: a move that needs a limit exceeded by less is left to the solver.
     """
+    tolerances = {c.name: c.tolerance for c in constraints}
     checks = (
         ("state_box", lambda tol: leaves_bounds(problem, "state_box", tol)),
         ("position_limits", lambda tol: leaves_bounds(problem, "position_limits", tol)),
