@@ -16,16 +16,16 @@ are unaffected. ``prepare(index, payload)`` makes each payload when a worker tak
   second instead of importing Pinocchio and scipy again (seconds). With
   ``caller=True`` this process works too while the server boots. Like any spawning
   pool, a script that uses it needs the ``if __name__ == "__main__":`` guard. One
-  task per worker is in flight, so when a worker dies the tasks that may
+  task per worker is in flight (and, without ``caller``, ``QUEUED_AHEAD`` queued once
+  the run's first task is done), so when a worker dies the tasks that may
   have killed it are known: each is re-run alone, and only the one that dies alone
   is failed.
 - :class:`DaskExecutor`: a ``dask.distributed.Client`` (``pip install
   fourier-planner[dask]``); Dask re-runs a task whose worker died and gives up
   with ``KilledWorker``, which becomes the task's error.
 
-Each task runs with one BLAS thread (the NLPs are small and dense: more threads
-only contend), which also makes the numbers the same whichever executor ran it.
-Nothing here is imported by ``import planner``.
+Each task runs with one BLAS thread (the NLPs are small and dense: more threads only
+contend), which also makes the numbers the same whichever executor ran it. No pool module loads before use.
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ import threading
 from abc import ABC, abstractmethod
 from collections import deque
 from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, wait
 from dataclasses import dataclass
 from typing import Any
 
@@ -44,6 +45,9 @@ from planner.exceptions import InvalidInputError
 from planner.solvers.workers import one_blas_thread, worker_init
 
 SCHEDULER_TIMEOUT_S = 5.0
+# Queued beyond a task per worker, which takes it at once instead of idling 2-3 ms; only once a task
+# is done (multi-start's budget is then known) and without caller (it could not take a queued one).
+QUEUED_AHEAD = 1
 PRELOAD = ["planner.solvers.multistart", "planner.solvers.batch"]  # what the forkserver imports once
 
 
@@ -133,19 +137,18 @@ class InProcessExecutor(Executor):
             yield Outcome(index, *call(fn, ready(prepare, index, payload)))
 
 
-def _noop() -> None:
-    """A task that does nothing: a worker's first one waits until the worker is up."""
+def _noop() -> None:  # a worker's first task: its result waits until the worker is up
+    pass
 
 
 class ProcessExecutor(Executor):
     """Local worker processes (``workers``, default: all cores), kept until :meth:`close`.
 
     ``caller=True`` makes this process one of the ``workers`` (``workers - 1`` worker
-    processes): it runs tasks itself, from the same queue as the workers, while the
-    forkserver boots in a background thread (seconds when cold: the server imports
-    Pinocchio and scipy) and after. A task that crashes the caller ends the caller
-    (as ``workers=1`` would); use it where the tasks are trusted (the starts of one
-    checked problem), not for a batch of arbitrary files.
+    processes): it runs tasks from the same queue, while the forkserver boots in a
+    background thread (seconds when cold: it imports Pinocchio and scipy) and after. A
+    task that crashes the caller ends it (as ``workers=1`` would): for trusted tasks
+    (the starts of one checked problem), not a batch of arbitrary files.
     """
 
     def __init__(
@@ -172,7 +175,7 @@ class ProcessExecutor(Executor):
         return context
 
     def _pool(self, workers: int):
-        from concurrent.futures import ProcessPoolExecutor
+        from concurrent.futures import ProcessPoolExecutor  # not at import: planner.solve loads this module
 
         return ProcessPoolExecutor(workers, mp_context=self._context(), initializer=worker_init)
 
@@ -186,11 +189,8 @@ class ProcessExecutor(Executor):
         return self._live
 
     def _warm(self, pool) -> None:
-        """The boot thread: the worker processes (a cold forkserver first imports PRELOAD).
-
-        Submitting starts them; a no-op process of its own would cost a fork (0.1 s beside
-        a running solve) when the server is warm, and wait no longer when it is cold.
-        """
+        """The boot thread: a no-op task per worker starts the processes (a cold forkserver imports
+        PRELOAD first); a no-op process of its own would cost a fork (0.1 s) beside a running solve."""
         try:
             for future in [pool.submit(_noop) for _ in range(self.processes)]:
                 future.result()
@@ -255,16 +255,16 @@ class ProcessExecutor(Executor):
 
     def _feed(self, fn, pool, pending: deque, lock, finished, suspects: list, stop) -> None:
         """The feeder thread of :meth:`_parallel`: submit, collect, put None on ``finished`` at the end."""
-        from concurrent.futures import FIRST_COMPLETED, wait
         from concurrent.futures.process import BrokenProcessPool
 
         inflight: dict = {}
+        depth = self.processes  # tasks in flight (see QUEUED_AHEAD)
         try:
             while self._boot is not None and self._boot.is_alive() and pending and not stop.is_set():
                 self._boot.join(0.05)  # the caller may take every task meanwhile: then there is no wait
             while not stop.is_set():
                 with lock:
-                    while pending and len(inflight) < self.processes and not suspects:
+                    while pending and len(inflight) < depth and not suspects:
                         index, payload, prepare = pending.popleft()
                         payload = ready(prepare, index, payload)
                         try:
@@ -284,6 +284,8 @@ class ProcessExecutor(Executor):
                     except Exception as exc:  # e.g. the value could not be sent back
                         value, error = None, describe(exc)
                     finished.put(Outcome(index, value, error))
+                    if not self.caller:
+                        depth = self.processes + QUEUED_AHEAD
                 if suspects:
                     suspects.extend(inflight.values())
                     suspects.sort(key=lambda item: item[0])

@@ -105,10 +105,16 @@ def perturbed_start(problem: Problem, rng: np.random.Generator) -> np.ndarray:
     return x
 
 
+def start_draws(starts: int, seed: int) -> list[np.random.SeedSequence | None]:
+    """The seed of every start's perturbation: None (the cubic guess) first, then SeedSequence children."""
+    children = np.random.SeedSequence(check_seed(seed)).spawn(check_starts(starts))
+    return [None, *children[1:]]
+
+
 def start_vectors(problem: Problem, starts: int, seed: int) -> list[np.ndarray | None]:
     """x0 of every start: None (the cubic guess) first, then the seeded perturbations."""
-    children = np.random.SeedSequence(check_seed(seed)).spawn(check_starts(starts))
-    return [None] + [perturbed_start(problem, np.random.default_rng(c)) for c in children[1:]]
+    draws = start_draws(starts, seed)
+    return [None if d is None else perturbed_start(problem, np.random.default_rng(d)) for d in draws]
 
 
 @dataclass(frozen=True)
@@ -118,7 +124,9 @@ class StartTask:
     The problem travels to another process as its document (``Problem.to_dict``, a
     kB, not the Pinocchio model) and a worker rebuilds it once, however many starts it
     runs, loading each robot once (:mod:`planner.solvers.rebuild`); the caller uses the
-    object itself.
+    object itself. A perturbed start travels as its seed (``draw``) and whoever runs it
+    draws x0 (:func:`perturbed_start`, a millisecond each): the workers start at once
+    instead of waiting for the caller to draw every start first.
     """
 
     problem: Problem | dict
@@ -126,6 +134,7 @@ class StartTask:
     solve_one: SolveOne
     auto: AutoTerms | None = None
     options: dict = field(default_factory=dict)
+    draw: np.random.SeedSequence | None = None  # x0 is this seed's perturbation of the cubic guess
 
     def __getstate__(self) -> dict:
         state = dict(self.__dict__)
@@ -139,9 +148,13 @@ def run_start(task: StartTask) -> Result:
     problem = task.problem
     if isinstance(problem, dict):
         problem = problem_of(problem)
+    x0 = task.x0
+    if task.draw is not None:  # with terms="auto", the perturbation is of the K = 1 problem
+        base = replace(problem, terms=1) if task.auto is not None else problem
+        x0 = perturbed_start(base, np.random.default_rng(task.draw))
     if task.auto is not None:
-        return solve_auto_terms(problem, task.solve_one, task.auto, x0=task.x0, **task.options)
-    return task.solve_one(problem, x0=task.x0, **task.options)
+        return solve_auto_terms(problem, task.solve_one, task.auto, x0=x0, **task.options)
+    return task.solve_one(problem, x0=x0, **task.options)
 
 
 def start_budget(first: Outcome, options: dict) -> int | None:
@@ -254,8 +267,7 @@ def solve_multistart(
     """
     n = check_starts(starts)
     runner = executor_for(workers, client, pool, caller=True)
-    base = replace(problem, terms=1) if auto is not None else problem
-    tasks = [StartTask(problem, x0, solve_one, auto, options) for x0 in start_vectors(base, n, seed)]
+    tasks = [StartTask(problem, None, solve_one, auto, options, draw) for draw in start_draws(n, seed)]
     clock = time.perf_counter()
     method = options.get("method", "sqp")
     with runner as executor:

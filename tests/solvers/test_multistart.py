@@ -56,6 +56,20 @@ def test_start_vectors_are_seeded_and_keep_the_boundary_states(problem):
         assert np.abs(tr.a).max() > 1e-3  # really perturbed
 
 
+def test_a_start_sent_as_its_seed_is_the_start_drawn_here(problem):
+    """A worker draws x0 from the task's seed (run_start): the very vector start_vectors gives."""
+    from planner.solvers.dispatch import solve as solve_one
+    from planner.solvers.multistart import StartTask, run_start, start_draws
+
+    draws = start_draws(4, seed=3)
+    assert draws[0] is None
+    x3 = start_vectors(problem, 4, seed=3)[3]
+    sent = run_start(StartTask(problem.to_dict(), None, solve_one, options={"maxiter": 3}, draw=draws[3]))
+    here = solve(problem, x0=x3, maxiter=3)
+    assert sent.nit == here.nit == 3 and sent.initial_cost == here.initial_cost
+    np.testing.assert_array_equal(sent.x, here.x)
+
+
 def test_perturbed_starts_stay_inside_the_state_box(arm):
     boxed = Problem(arm, np.deg2rad(Q0_DEG), np.deg2rad(QF_DEG), tf=1.5, terms=3, state_box=True)
     lo, hi = np.minimum(boxed.q0, boxed.qf), np.maximum(boxed.q0, boxed.qf)
