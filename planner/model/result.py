@@ -13,6 +13,7 @@ JSON trajectory file, schema version 1, units radians / seconds / newton metres 
     success, status, message, method, iterations, evaluations, solve_time_s
     cost_terms    {name: weighted value}; cost_terms_unweighted {name: value in the term's
                   unit}; cost_weights {name: weight}; margins: {constraint: worst margin on the dense grid}
+                  (a joint limit's prismatic joints apart: "velocity_limits[prismatic]" [m/s])
     parameters    closed form: terms K, q0 qd0 qdd0 qf qdf qddf (n each), a b (n x K)
     t             N sample times [s]
     q qd qdd tau  N rows of n values: [rad], [rad/s], [rad/s^2], [N m]

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planner.model.report import PRISMATIC_TAG
 from planner.nlp.path import PathConstraint, quantity_unit
 from planner.nlp.program import Samples
 
@@ -73,7 +74,22 @@ class SampleBounds(PathConstraint):
 
     def joint_unit(self, joint: int) -> str:
         """Unit of the bounded quantity at ``joint``: [m], [m/s], ..., [N] if it is prismatic."""
-        return quantity_unit(self.quantity, joint < len(self.prismatic) and self.prismatic[joint])
+        return quantity_unit(self.quantity, self._slides(joint))
+
+    def _slides(self, joint: int) -> bool:
+        return joint < len(self.prismatic) and bool(self.prismatic[joint])
+
+    def worst_by_key(self, smp: Samples) -> dict[str, float]:
+        """The worst margin of the revolute joints under ``name`` [rad, rad/s, ..., N m], and of the
+        prismatic ones under ``name[prismatic]`` [m, m/s, ..., N]: one number never mixes the two."""
+        joints = self.joint_columns()[0]
+        if not any(self._slides(j) for j in joints):
+            return super().worst_by_key(smp)
+        worst = self.worst_columns(smp)
+        slides = np.array([self._slides(j) for j in joints], dtype=bool)
+        out = {self.name: float(worst[~slides].min())} if np.any(~slides) else {}
+        out[f"{self.name}[{PRISMATIC_TAG}]"] = float(worst[slides].min())
+        return out
 
     @property
     def columns(self) -> int:

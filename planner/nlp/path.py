@@ -162,6 +162,10 @@ class PathConstraint:
         m = self.margin_matrix(smp)
         return float(m.min()) if m.size else np.inf
 
+    def worst_by_key(self, smp: Samples) -> dict[str, float]:
+        """:meth:`worst` under the constraint's name: its entry (or entries) in ``Result.margins``."""
+        return {self.name: self.worst(smp)}
+
     def worst_instants(self, smp: Samples) -> np.ndarray:
         """Normalised times (sorted, unique) of the local worst violations beyond ``tolerance``."""
         m = self.margin_matrix(smp)

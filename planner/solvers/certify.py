@@ -83,9 +83,10 @@ def ranked(nlp: NLP, x: np.ndarray, constraints: list, equalities: list = ()) ->
 
 
 def margins(nlp: NLP, x: np.ndarray, constraints: list, equalities: list = ()) -> dict[str, float]:
-    """Worst margin of every constraint on the check grid; an equality's is minus its largest error."""
+    """Worst margin of every constraint on the check grid (a joint bound's prismatic joints apart,
+    see SampleBounds.worst_by_key); an equality's is minus its largest error."""
     dense = check_samples(nlp, x, constraints) if constraints else None
-    out = {c.name: c.worst(dense) for c in constraints}
+    out = {key: value for c in constraints for key, value in c.worst_by_key(dense).items()}
     if equalities:
         events = nlp.evaluate(x, derivatives=False, grid="events", dynamics=False)
         for e in equalities:  # [m] or [rad]

@@ -171,7 +171,7 @@ def retime(result, tf: float | None = None, to_limits: bool = False, robot=None,
     smp = nlp.evaluate(x, derivatives=False)
     dense = nlp.evaluate(x, derivatives=False, grid="dense", dynamics=True)
     constraints = problem_constraints(problem)
-    margins = {k: v for k, v in result.margins.items() if k not in KIND_NAMES}  # path margins stay
+    margins = {k: v for k, v in result.margins.items() if k.split("[")[0] not in KIND_NAMES}  # path ones stay
     margins.update(dense_margins(nlp, x, constraints))  # the one dense-grid check
     violated = [v.text for v in violations(nlp, x, constraints)]
     effort = nlp.integrate((smp.tau**2).sum(axis=1), smp.duration)
