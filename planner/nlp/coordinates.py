@@ -13,9 +13,10 @@ SVD of that joint's acceleration basis on the samples (Simpson-weighted), so eve
 v changes the sampled acceleration by the same amount: the acceleration integral's
 Gauss-Newton matrix is sigma_1^2 times the identity and the effort's is about as well
 conditioned as the mass matrix. The final time (if free) keeps its own column. The
-Jacobians are transformed BEFORE the Gauss-Newton products are formed
-(:func:`Whitening.samples`), which keeps them positive semi-definite (forming J^T J in
-x and transforming it after loses definiteness to rounding).
+Jacobians are evaluated in u (``NLP.evaluate(..., columns=Wz)``: Wz applied to the basis
+maps they are built from) BEFORE the Gauss-Newton products are formed, which keeps those
+positive semi-definite (forming J^T J in x and transforming it after loses definiteness to
+rounding).
 
 The amplification sigma_1 / sigma_j is capped at AMPLIFICATION_MAX: a column of W of
 norm A carries A x 1e-16 relative rounding, so 1e8 keeps the transformed Jacobians
@@ -24,14 +25,13 @@ good to about 1e-8.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from planner.nlp.program import NLP, Samples
+from planner.nlp.program import NLP
 
 AMPLIFICATION_MAX = 1e8
-JACOBIANS = ("dq", "dqd", "dqdd", "dqddd", "dtau")
 
 
 @dataclass(frozen=True)
@@ -42,8 +42,7 @@ class Whitening:
     Wz_inv: np.ndarray
     n: int
     free_time: bool
-    _kept: dict = field(default_factory=dict, repr=False, compare=False)
-    _last: dict = field(default_factory=dict, repr=False, compare=False)  # last u() and samples() calls
+    _last: dict = field(default_factory=dict, repr=False, compare=False)  # the last u() call
 
     @classmethod
     def of(cls, nlp: NLP) -> Whitening:
@@ -100,31 +99,3 @@ class Whitening:
         lead = J.shape[:-1]
         moved = (J[..., :k].reshape(*lead, self.n, self.nz) @ self.Wz).reshape(*lead, k)
         return moved if k == J.shape[-1] else np.concatenate([moved, J[..., k:]], axis=-1)
-
-    def samples(self, smp: Samples) -> Samples:
-        """``smp`` with every Jacobian with respect to u (values unchanged).
-
-        Read-only Jacobians (the kinematic ones at a fixed final time, shared by every
-        evaluation on a grid) are transformed once and remembered, and so is the last
-        ``smp`` (the cost and the rows at one x read the same evaluation).
-        """
-        last = self._last.get("samples")
-        if last is not None and last[0] is smp:
-            return last[1]
-        values = {f.name: getattr(smp, f.name) for f in fields(Samples)}
-        for name in JACOBIANS:
-            J = values[name]
-            if J is None:
-                continue
-            if J.flags.writeable:
-                values[name] = self.columns(J)
-                continue
-            kept = self._kept.get(id(J))
-            if kept is None or kept[0] is not J:
-                moved = self.columns(J)
-                moved.setflags(write=False)
-                kept = self._kept[id(J)] = (J, moved)
-            values[name] = kept[1]
-        out = Samples(**values)
-        self._last["samples"] = (smp, out)
-        return out

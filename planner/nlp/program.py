@@ -130,9 +130,9 @@ class NLP:
         self._accel_rows = rows
         rows = rows + ([3] if self.free_final else [])
         self._z_rows = np.array(rows + list(range(6, 6 + 2 * p.terms)), dtype=int)
-        self._cache: dict[str, tuple[bytes, Samples]] = {}
+        self._cache: dict[str, tuple[bytes, bytes, Samples]] = {}  # grid: x, columns, samples
         # What does not depend on x at a fixed final time, per grid (see _kinematic_jacobians).
-        self._constant: dict[tuple[str, str], list[np.ndarray]] = {}
+        self._constant: dict[tuple, list[np.ndarray]] = {}
         self._ik: IKResult | None = None if _parent is None else _parent._ik
         self._dense_weights: np.ndarray | None = None
         # The last check grid's samples, keyed by (x, dynamics, constraints): see solvers.certify.
@@ -246,28 +246,34 @@ class NLP:
 
     # -- evaluation --------------------------------------------------------------
     def evaluate(
-        self, x: np.ndarray, derivatives: bool = True, grid: str = "samples", dynamics: bool = True
-    ) -> Samples:
+        self, x: np.ndarray, derivatives: bool = True, grid: str = "samples", dynamics: bool = True,
+        columns: np.ndarray | None = None,
+    ) -> Samples:  # fmt: skip
         """Samples of the trajectory (and torques if ``dynamics``) at x.
 
-        Jacobians are included if ``derivatives``. The last evaluation on each grid
-        is cached, so the cost and every constraint at the same x share one RNEA
+        Jacobians are included if ``derivatives``: with respect to x, or with ``columns`` C
+        to u, each joint's free variables C u (sqp's whitening, planner.nlp.coordinates; tf's
+        column stays), C applied to the free maps before any product. The last evaluation on
+        each grid is cached, so the cost and every constraint at the same x share one RNEA
         sweep; kinematic-only constraints skip RNEA altogether.
         """
         if grid == "constraints" and grid not in self._grids:
             grid = "samples"
         x = np.asarray(x, dtype=float)
-        key = x.tobytes()
+        key, basis = x.tobytes(), b"" if columns is None else np.asarray(columns, dtype=float).tobytes()
         cached = self._cache.get(grid)
         if cached is not None and cached[0] == key:
-            smp = cached[1]
-            if (smp.dq is not None or not derivatives) and (smp.tau is not None or not dynamics):
+            smp = cached[2]
+            jacobians = smp.dq is not None and cached[1] == basis
+            if (jacobians or not derivatives) and (smp.tau is not None or not dynamics):
                 return smp
-        out = self._evaluate(x, derivatives, grid, dynamics)
-        self._cache[grid] = (key, out)
+        out = self._evaluate(x, derivatives, grid, dynamics, columns)
+        self._cache[grid] = (key, basis, out)
         return out
 
-    def _evaluate(self, x: np.ndarray, derivatives: bool, grid: str, dynamics: bool) -> Samples:
+    def _evaluate(
+        self, x: np.ndarray, derivatives: bool, grid: str, dynamics: bool, columns: np.ndarray | None
+    ) -> Samples:
         p, robot = self.problem, self.problem.robot
         bases = self._grid_bases(grid)
         s = self._grids[grid]
@@ -279,7 +285,9 @@ class NLP:
             return Samples(s, t, T, *values, tau)
         N, n = values[0].shape
         D = self._free_maps(grid, bases, T)  # per order, (N, nz): the same for every joint
-        jacs = self._kinematic_jacobians(grid, D, N, n, T)
+        if columns is not None:
+            D = [d @ columns for d in D]
+        jacs = self._kinematic_jacobians(grid, D, N, n, T, columns)
         if self.free_time:
             dY = np.zeros_like(Y)  # dY/dT at fixed free variables
             traj = self.trajectory(x)
@@ -290,10 +298,9 @@ class NLP:
         if not dynamics:
             return Samples(s, t, T, *values, None, *jacs, None)
         tau, stacked = inverse_dynamics_partials(robot, self.data, *values[:3])
-        # dtau/dx of joint l's variable k is column l of each partial times D[k]: per sample,
-        # one (n n x 3) @ (3 x nz) product of the stacked partials and free maps (not the
-        # (n x n) @ (n x n nz) products of the block-sparse Jacobians; 5x faster at n = 32
-        # than a loop over k writing strided columns).
+        # dtau/dx of joint l's variable k is column l of each partial times D[k]: per sample, one
+        # (n n x 3) @ (3 x nz) product of the stacked partials and free maps (not (n x n) @ (n x n nz)
+        # products of block-sparse Jacobians; 5x faster at n = 32 than writing strided columns).
         partials = stacked.reshape(N, n * n, 3)
         maps = np.stack(D[:3], axis=1)  # (N, 3, nz)
         dtau = np.matmul(partials, maps).reshape(N, n, n * self.nz)
@@ -339,13 +346,12 @@ class NLP:
             self._constant[key] = out
         return out
 
-    def _kinematic_jacobians(self, grid: str, D: list[np.ndarray], N: int, n: int, T: float):
-        """d(q, qd, qdd, qddd)/dz per order, (N, n, n nz), block-diagonal over the joints.
-
-        At a fixed final time they do not depend on x: built once per grid and read-only
-        (every evaluation's Samples share them).
-        """
-        key = ("jacobians", grid)
+    def _kinematic_jacobians(
+        self, grid: str, D: list[np.ndarray], N: int, n: int, T: float, columns: np.ndarray | None
+    ) -> list[np.ndarray]:
+        """d(q, qd, qdd, qddd)/dz per order, (N, n, n nz), block-diagonal over the joints; at a
+        fixed final time independent of x: built once per grid and ``columns``, read-only."""
+        key = ("jacobians", grid, b"" if columns is None else np.asarray(columns, dtype=float).tobytes())
         if not self.free_time and key in self._constant:
             return self._constant[key]
         eye = np.eye(n)
@@ -361,11 +367,9 @@ class NLP:
     ) -> Samples:
         """Samples (no Jacobians, not cached) at arbitrary normalised times ``s`` in [0, 1].
 
-        ``orders`` derivatives are evaluated (4: q, qd, qdd, qddd; fewer leave the
-        others None, at least q, qd, qdd when ``dynamics`` asks for torques).
-
-        Serves the certification's search for each constraint's worst value between
-        dense-grid points, where the instants differ from one call to the next.
+        ``orders`` derivatives are evaluated (4: q, qd, qdd, qddd; fewer leave the others None,
+        at least q, qd, qdd when ``dynamics`` asks for torques). Serves the certification's
+        search for each constraint's worst value between dense-grid points (new instants each call).
         """
         p = self.problem
         s = np.asarray(s, dtype=float).ravel()

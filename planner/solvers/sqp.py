@@ -111,6 +111,7 @@ def scaled_rows(nlp: NLP, constraints: list, whitening: Whitening | None = None)
     # Rows affine in the coefficients have a constant Jacobian at a fixed final time: built once.
     constant = [c.affine_in_coefficients and not nlp.free_time for c in constraints]
     kept: dict[int, np.ndarray | JointRows | QuantityRows] = {}
+    columns = None if whitening is None else whitening.Wz  # rows' Jacobians are linear in the samples'
 
     def scaled_jacobian(k: int, c, s: np.ndarray, smp) -> np.ndarray | JointRows | QuantityRows:
         if k in kept:
@@ -129,14 +130,12 @@ def scaled_rows(nlp: NLP, constraints: list, whitening: Whitening | None = None)
 
     def rows(v: np.ndarray, jac: bool):
         x = v if whitening is None else whitening.x(v)
-        smp = nlp.evaluate(x, derivatives=jac, grid="constraints", dynamics=dynamics)
+        smp = nlp.evaluate(x, derivatives=jac, grid="constraints", dynamics=dynamics, columns=columns)
         g = np.concatenate(
             [(c.margins(smp).reshape(-1, c.columns) / s).ravel() for c, s in zip(constraints, scales)]
         )
         if not jac:
             return g, None
-        if whitening is not None:  # every row's Jacobian is linear in the samples': J W from theirs
-            smp = whitening.samples(smp)
         J = [scaled_jacobian(k, c, s, smp) for k, (c, s) in enumerate(zip(constraints, scales))]
         return g, StackedRows(J)
 
@@ -219,7 +218,7 @@ def run(rnd: Round, x: np.ndarray, options: Options) -> Outcome:
     def derivatives(u: np.ndarray):
         # Whitened on the constraints grid, then cut to the samples: the rows' Jacobians at
         # this x are read from the same whitened evaluation (see scaled_rows).
-        smp = nlp.on_samples(W.samples(nlp.evaluate(W.x(u), grid=grid)))
+        smp = nlp.on_samples(nlp.evaluate(W.x(u), grid=grid, columns=W.Wz))
         f = scale * sum(c.value(nlp, smp) for c in costs)
         grad = scale * sum(c.gradient(nlp, smp) for c in costs)
         return f, grad, scale * sum(curvature(c, smp) for c in costs)

@@ -35,20 +35,26 @@ def test_round_trip_and_the_final_time_column(free_time_nlp):
     np.testing.assert_allclose(w.x(x), full_matrix(w) @ x, rtol=1e-12, atol=1e-12)
 
 
-def test_jacobians_move_to_u_by_the_chain_rule(free_time_nlp):
-    nlp = free_time_nlp
+@pytest.mark.parametrize("grid", ["samples", "constraints"])
+def test_jacobians_evaluated_in_u_are_the_chain_rule_s(free_time_nlp, grid):
+    """evaluate(columns=Wz) applies Wz to the basis maps: J W of the Jacobians in x, to rounding."""
+    nlp = free_time_nlp.with_extra_points(np.array([0.0137, 0.5123]))
     w = Whitening.of(nlp)
-    x = nlp.initial_guess()
-    smp = nlp.evaluate(x)
-    moved = w.samples(smp)
+    x = nlp.initial_guess() + 0.01 * np.linspace(-1.0, 1.0, nlp.nx)
+    smp = nlp.evaluate(x, grid=grid)
+    moved = nlp.evaluate(x, grid=grid, columns=w.Wz)
+    assert moved is not smp and nlp.evaluate(x, grid=grid, columns=w.Wz) is moved  # cached apart
+    assert nlp.evaluate(x, derivatives=False, grid=grid) is moved  # the values are the same
     W = full_matrix(w)
     for name in ("dq", "dqd", "dqdd", "dqddd", "dtau"):
-        np.testing.assert_allclose(getattr(moved, name), getattr(smp, name) @ W, rtol=1e-12, atol=1e-9)
+        raw = getattr(smp, name)
+        np.testing.assert_allclose(getattr(moved, name), raw @ W, rtol=0, atol=1e-13 * np.abs(raw @ W).max())
+        np.testing.assert_allclose(w.columns(raw), raw @ W, rtol=0, atol=1e-13 * np.abs(raw @ W).max())
     np.testing.assert_array_equal(moved.tau, smp.tau)  # values are not touched
     # A directional derivative in u matches finite differences of tau along W e_k.
     k = 3
     step = 1e-6
-    fd = (nlp.evaluate(x + step * W[:, k], derivatives=False).tau - smp.tau) / step
+    fd = (nlp.evaluate(x + step * W[:, k], derivatives=False, grid=grid).tau - smp.tau) / step
     np.testing.assert_allclose(moved.dtau[:, :, k], fd, rtol=1e-4, atol=1e-4 * np.abs(fd).max())
 
 

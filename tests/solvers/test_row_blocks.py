@@ -21,7 +21,7 @@ def ur5():
 
 def dense_rows(nlp: NLP, constraints: list, W: Whitening, u: np.ndarray) -> np.ndarray:
     """Every constraint's margin Jacobian in u, each column divided by its scale, stacked."""
-    smp = W.samples(nlp.evaluate(W.x(u), grid="constraints"))
+    smp = nlp.evaluate(W.x(u), grid="constraints", columns=W.Wz)
     blocks = [
         (c.jacobian(smp).reshape(-1, c.columns, nlp.nx) / c.column_scale()[None, :, None]).reshape(-1, nlp.nx)
         for c in constraints
