@@ -29,6 +29,7 @@ from planner.model.problem_file import WHAT as PROBLEM_WHAT
 from planner.model.problem_file import read_problem, read_robot, read_search
 from planner.model.resolution import check_resolution
 from planner.model.targets import FrameTarget, ViaPoint
+from planner.model.units import quantity_unit
 
 if TYPE_CHECKING:
     from robots import Robot
@@ -372,19 +373,17 @@ class Problem:
         self.accel_limits = _limits(self.accel_limits, None, n, "accel_limits", joints)
         self.jerk_limits = _limits(self.jerk_limits, None, n, "jerk_limits", joints)
         checks = [
-            ("qd0", self.qd0, self.velocity_limits, "rad/s"),
-            ("qdf", self.qdf, self.velocity_limits, "rad/s"),
+            ("qd0", self.qd0, self.velocity_limits, "qd"),
+            ("qdf", self.qdf, self.velocity_limits, "qd"),
         ]
-        checks += [
-            (k, v, self.accel_limits, "rad/s^2") for k, v in (("qdd0", self.qdd0), ("qddf", self.qddf))
-        ]
-        for what, value, limit, unit in checks:
+        checks += [(k, v, self.accel_limits, "qdd") for k, v in (("qdd0", self.qdd0), ("qddf", self.qddf))]
+        for what, value, limit, quantity in checks:
             if value is None:
                 continue
             bad = np.flatnonzero(np.abs(value) > limit + 1e-12)
             if bad.size:
                 i = int(bad[0])
-                unit = unit.replace("rad", "m") if robot.prismatic[i] else unit
+                unit = quantity_unit(quantity, robot.prismatic[i])
                 raise InvalidInputError(
                     f"{what}[{i}] = {value[i]:.6g} {unit} for joint '{joints[i]}' exceeds its limit "
                     f"{limit[i]:.6g} {unit}"

@@ -14,36 +14,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from planner.model.objective import COST_UNITS
+from planner.model.units import margin_kind, margin_unit
 
 if TYPE_CHECKING:
     from planner.model.result import Result
 
-# Units of the margins by constraint name (prefix before any "[frame]" tag).
-MARGIN_UNITS = {
-    "position_limits": "rad",
-    "state_box": "rad",
-    "velocity_limits": "rad/s",
-    "acceleration_limits": "rad/s^2",
-    "jerk_limits": "rad/s^3",
-    "torque_limits": "N m",
-    "obstacles": "m",
-    "self_collision": "m",
-    "goal_position": "m",
-    "goal_orientation": "rad",
-    "via_joints": "rad",
-    "via_position": "m",
-    "via_orientation": "rad",
-}
-# A joint bound's margin over its prismatic joints is ``name[prismatic]``, in these units.
-PRISMATIC_TAG = "prismatic"
-PRISMATIC_MARGIN_UNITS = {
-    "position_limits": "m",
-    "state_box": "m",
-    "velocity_limits": "m/s",
-    "acceleration_limits": "m/s^2",
-    "jerk_limits": "m/s^3",
-    "torque_limits": "N",
-}
 EQUALITIES = ("goal_position", "goal_orientation", "via_joints", "via_position", "via_orientation")
 DEFAULT_TOLERANCE = 1e-6  # the dense check's default tolerance, in the margin's unit
 
@@ -73,9 +48,7 @@ def cost_lines(result: Result) -> list[str]:
 
 def margin_state(name: str, margin: float, tolerance: float | None = None) -> tuple[str, str]:
     """("met" | "violated", detail) of one constraint kind's worst margin."""
-    base, _, tag = name.partition("[")
-    units = PRISMATIC_MARGIN_UNITS if tag == f"{PRISMATIC_TAG}]" else MARGIN_UNITS
-    unit = units.get(base, "")
+    base, unit = margin_kind(name), margin_unit(name)
     tol = DEFAULT_TOLERANCE if tolerance is None else tolerance
     u = f" {unit}" if unit else ""
     if not np.isfinite(margin):
@@ -100,9 +73,8 @@ def constraint_lines(result: Result) -> list[str]:
     width = max(len("constraint"), *(len(n) for n in result.margins))
     lines = [f"{'constraint':<{width}}  state     worst margin"]
     for name, margin in result.margins.items():
-        state, detail = margin_state(
-            name, float(margin), tolerances.get(name, tolerances.get(name.split("[")[0]))
-        )
+        tolerance = tolerances.get(name, tolerances.get(margin_kind(name)))  # name[prismatic]: its kind's
+        state, detail = margin_state(name, float(margin), tolerance)
         lines.append(f"{name:<{width}}  {state:<8}  {detail}")
     return lines
 

@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planner.model.report import PRISMATIC_TAG
-from planner.nlp.path import PathConstraint, quantity_unit
+from planner.model.units import PRISMATIC_TAG, quantity_unit
+from planner.nlp.path import PathConstraint
 from planner.nlp.program import Samples
 
 SCREEN_FRACTION = 0.1  # a row joins the NLP once its margin is below this share of the span
@@ -82,11 +82,10 @@ class SampleBounds(PathConstraint):
     def worst_by_key(self, smp: Samples) -> dict[str, float]:
         """The worst margin of the revolute joints under ``name`` [rad, rad/s, ..., N m], and of the
         prismatic ones under ``name[prismatic]`` [m, m/s, ..., N]: one number never mixes the two."""
-        joints = self.joint_columns()[0]
-        if not any(self._slides(j) for j in joints):
+        slides = np.array([self._slides(j) for j in self.joint_columns()[0]], dtype=bool)
+        if not slides.any():
             return super().worst_by_key(smp)
         worst = self.worst_columns(smp)
-        slides = np.array([self._slides(j) for j in joints], dtype=bool)
         out = {self.name: float(worst[~slides].min())} if np.any(~slides) else {}
         out[f"{self.name}[{PRISMATIC_TAG}]"] = float(worst[slides].min())
         return out

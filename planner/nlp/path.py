@@ -21,13 +21,6 @@ from planner.nlp.program import Samples
 
 BACKOFF = 0.1  # share of the tolerance the solver keeps as margin at its points (see backoff)
 TAPER_S = 0.01  # ... tapered to 0 over this much normalised time next to a fixed boundary sample
-UNITS = {"q": "rad", "qd": "rad/s", "qdd": "rad/s^2", "qddd": "rad/s^3", "tau": "N m"}
-PRISMATIC_UNITS = {"q": "m", "qd": "m/s", "qdd": "m/s^2", "qddd": "m/s^3", "tau": "N"}  # a sliding joint's
-
-
-def quantity_unit(quantity: str, prismatic: bool = False) -> str:
-    """Unit of a joint's q, qd, qdd, qddd or tau: [rad], [rad/s], ..., [N m]; [m], ..., [N] if it slides."""
-    return (PRISMATIC_UNITS if prismatic else UNITS).get(quantity, "")
 
 
 class PathConstraint:

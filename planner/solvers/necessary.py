@@ -20,7 +20,8 @@ from itertools import pairwise
 import numpy as np
 
 from planner.model.problem import Problem
-from planner.nlp.path import PathConstraint, quantity_unit
+from planner.model.units import quantity_unit
+from planner.nlp.path import PathConstraint
 
 DIGITS = 3  # significant digits of the figures quoted
 

@@ -22,6 +22,7 @@ import numpy as np
 from planner.exceptions import InvalidInputError
 from planner.model.basis import Trajectory
 from planner.model.resolution import min_samples
+from planner.model.units import margin_kind
 
 LIMIT_FIELDS = ("torque_limits", "velocity_limits", "accel_limits", "jerk_limits")
 KINDS = {"velocity_limits": ("qd", 1), "accel_limits": ("qdd", 2), "jerk_limits": ("qddd", 3)}
@@ -171,7 +172,7 @@ def retime(result, tf: float | None = None, to_limits: bool = False, robot=None,
     smp = nlp.evaluate(x, derivatives=False)
     dense = nlp.evaluate(x, derivatives=False, grid="dense", dynamics=True)
     constraints = problem_constraints(problem)
-    margins = {k: v for k, v in result.margins.items() if k.split("[")[0] not in KIND_NAMES}  # path ones stay
+    margins = {k: v for k, v in result.margins.items() if margin_kind(k) not in KIND_NAMES}  # path ones stay
     margins.update(dense_margins(nlp, x, constraints))  # the one dense-grid check
     violated = [v.text for v in violations(nlp, x, constraints)]
     effort = nlp.integrate((smp.tau**2).sum(axis=1), smp.duration)
