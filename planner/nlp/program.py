@@ -267,13 +267,14 @@ class NLP:
             jacobians = smp.dq is not None and cached[1] == basis
             if (jacobians or not derivatives) and (smp.tau is not None or not dynamics):
                 return smp
-        out = self._evaluate(x, derivatives, grid, dynamics, columns)
+        out = self._evaluate(x, derivatives, grid, dynamics, columns, basis)
         self._cache[grid] = (key, basis, out)
         return out
 
     def _evaluate(
-        self, x: np.ndarray, derivatives: bool, grid: str, dynamics: bool, columns: np.ndarray | None
-    ) -> Samples:
+        self, x: np.ndarray, derivatives: bool, grid: str, dynamics: bool, columns: np.ndarray | None,
+        basis: bytes,
+    ) -> Samples:  # fmt: skip
         p, robot = self.problem, self.problem.robot
         bases = self._grid_bases(grid)
         s = self._grids[grid]
@@ -284,10 +285,8 @@ class NLP:
             tau = inverse_dynamics(robot, self.data, *values[:3], pool=self._pool) if dynamics else None
             return Samples(s, t, T, *values, tau)
         N, n = values[0].shape
-        D = self._free_maps(grid, bases, T)  # per order, (N, nz): the same for every joint
-        if columns is not None:
-            D = [d @ columns for d in D]
-        jacs = self._kinematic_jacobians(grid, D, N, n, T, columns)
+        D = self._free_maps(grid, bases, T, columns, basis)  # per order, (N, nz): the same for every joint
+        jacs = self._kinematic_jacobians(grid, D, N, n, T, basis)
         if self.free_time:
             dY = np.zeros_like(Y)  # dY/dT at fixed free variables
             traj = self.trajectory(x)
@@ -330,28 +329,28 @@ class NLP:
         """Basis matrices of orders 0..CHECK_ORDER on the "samples" or "dense" grid (read-only, shared)."""
         return uniform_basis_stack(self._grids[grid].size, self.fourier_terms, CHECK_ORDER + 1)
 
-    def _free_maps(self, grid: str, bases: list[np.ndarray], T: float) -> list[np.ndarray]:
-        """bases[m] @ E / T^m per order: E maps one joint's free variables z_i to its column y_i.
-
-        Constant at a fixed final time, so kept per grid then.
-        """
-        key = ("maps", grid)
+    def _free_maps(
+        self, grid: str, bases: list, T: float, columns: np.ndarray | None = None, basis: bytes = b""
+    ) -> list[np.ndarray]:
+        """bases[m] @ E / T^m (@ ``columns``) per order: E maps one joint's free variables z_i to its
+        column y_i. Constant at a fixed final time, so kept per grid and ``basis`` (columns' bytes)."""
+        key = ("maps", grid, basis)
         if not self.free_time and key in self._constant:
             return self._constant[key]
         E = np.zeros((6 + 2 * self.fourier_terms, self.nz))
         E[self._z_rows, np.arange(self.nz)] = 1.0
         E[self._accel_rows, np.arange(len(self._accel_rows))] = T**2
         out = [bases[m] @ E / T**m for m in range(MAX_ORDER + 1)]
+        if columns is not None:
+            out = [d @ columns for d in out]
         if not self.free_time:
             self._constant[key] = out
         return out
 
-    def _kinematic_jacobians(
-        self, grid: str, D: list[np.ndarray], N: int, n: int, T: float, columns: np.ndarray | None
-    ) -> list[np.ndarray]:
+    def _kinematic_jacobians(self, grid: str, D: list, N: int, n: int, T: float, basis: bytes) -> list:
         """d(q, qd, qdd, qddd)/dz per order, (N, n, n nz), block-diagonal over the joints; at a
-        fixed final time independent of x: built once per grid and ``columns``, read-only."""
-        key = ("jacobians", grid, b"" if columns is None else np.asarray(columns, dtype=float).tobytes())
+        fixed final time independent of x: built once per grid and ``basis`` (of D), read-only."""
+        key = ("jacobians", grid, basis)
         if not self.free_time and key in self._constant:
             return self._constant[key]
         eye = np.eye(n)
